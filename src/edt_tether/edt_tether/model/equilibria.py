@@ -1,0 +1,167 @@
+"""Relative equilibria of the tether (Sec. III, Eqs. 22-27).
+
+At a relative equilibrium the rates vanish and Eq. (15) reduces to Eq. (22): the tether
+force -T u_hat balances gravity and the centrifugal force on A. Because the arc shape is
+fixed by the chord length up to the tiny elastic stretch, this splits into
+
+- a direction condition: the rest acceleration g(x, y) is parallel to u_hat(x, y);
+- a magnitude condition: T = m_A g . u_hat > 0, which fixes |I| and hence Res (Eq. 23).
+
+The direction condition does not depend on Res, so a grid scan over the lower half plane
+finds every crossing of both conditions; each is then polished with scipy's ``root`` on the
+exact elastic model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import root
+
+from edt_tether.model.dynamics import TetherModel
+from edt_tether.model.errors import ParameterError, TetherModelError
+from edt_tether.model.linearization import Linearization, linearize
+from edt_tether.model.parameters import TetherParameters
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """One relative equilibrium of subsatellite A."""
+
+    x_m: float
+    y_m: float
+    res_u_ohm: float
+    res_total_ohm: float
+    quadrant: int
+    tension_n: float
+    current_a: float
+    alpha_rad: float
+    linearization: Linearization
+
+    @property
+    def state(self) -> np.ndarray:
+        """Z* = [x_A, 0, y_A, 0]."""
+        return np.array([self.x_m, 0.0, self.y_m, 0.0])
+
+    @property
+    def unstable(self) -> bool:
+        return bool(np.any(self.linearization.eigenvalues.real > 0.0))
+
+
+def _inverse_sinc(ratio: np.ndarray) -> np.ndarray:
+    """alpha in (0, pi) with sin(alpha)/alpha = ratio, ratio in (0, 1); Newton on a concave g."""
+    alpha = np.full_like(ratio, math.pi)
+    for _ in range(60):
+        residual = np.sin(alpha) - ratio * alpha
+        slope = np.cos(alpha) - ratio
+        alpha = np.clip(alpha - residual / slope, 1e-9, math.pi)
+    return alpha
+
+
+def _scan_conditions(params: TetherParameters, chord: np.ndarray, angle: np.ndarray):
+    """Direction condition and implied total resistance on a (chord, angle) grid."""
+    omega = params.orbital_rate_rad_s
+    x = chord * np.cos(angle)
+    y = chord * np.sin(angle)
+    alpha = _inverse_sinc(chord / params.tether_length_m)
+    quadratic = 0.5 if params.include_quadratic_emf else 0.0
+    emf = params.field_tesla * omega * (params.orbit_radius_m * x + quadratic * chord**2)
+    sign = np.where(emf > 0.0, 1.0, -1.0)
+    u_x = (x * np.cos(alpha) - sign * y * np.sin(alpha)) / chord
+    u_y = (y * np.cos(alpha) + sign * x * np.sin(alpha)) / chord
+    radial = params.orbit_radius_m + x
+    gravity = params.gm_m3_s2 / (radial**2 + y**2) ** 1.5
+    g_x = radial * (omega**2 - gravity)
+    g_y = y * (omega**2 - gravity)
+    direction = g_x * u_y - g_y * u_x
+    tension = params.subsatellite_mass_kg * (g_x * u_x + g_y * u_y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        current = 2.0 * alpha * tension / (params.tether_length_m * params.field_tesla)
+        res_total = np.where(tension > 0.0, np.abs(emf) / current, np.inf)
+    return direction, res_total
+
+
+def _sign_change(values: np.ndarray) -> np.ndarray:
+    corners = np.stack([values[:-1, :-1], values[1:, :-1], values[:-1, 1:], values[1:, 1:]])
+    return (corners.min(axis=0) <= 0.0) & (corners.max(axis=0) >= 0.0) & np.all(np.isfinite(corners), axis=0)
+
+
+def find_equilibria(res_u_ohm: float, params: TetherParameters | None = None,
+                    quadrants: tuple[int, ...] = (3, 4), chord_points: int = 400,
+                    angle_points: int = 720) -> list[Equilibrium]:
+    """All relative equilibria for a control resistance ``res_u_ohm`` in the given quadrants.
+
+    Raises
+    ------
+    ParameterError
+        If ``res_u_ohm`` is negative or not finite, or a quadrant is not 3 or 4.
+    """
+    params = params if params is not None else TetherParameters()
+    if not (math.isfinite(res_u_ohm) and res_u_ohm >= 0.0):
+        raise ParameterError(f"res_u_ohm = {res_u_ohm!r} must be finite and >= 0")
+    if any(q not in (3, 4) for q in quadrants):
+        raise ParameterError(f"quadrants {quadrants!r} must each be 3 or 4")
+    res_total = res_u_ohm + params.inherent_resistance_ohm
+    length = params.tether_length_m
+    # Denser near the straight tether, where the high-resistance equilibria sit.
+    chord = length * (1.0 - np.geomspace(0.98, 2e-5, chord_points))
+    angle = np.linspace(-math.pi + 1e-6, -1e-6, angle_points)
+    chord_grid, angle_grid = np.meshgrid(chord, angle, indexing="ij")
+    direction, implied = _scan_conditions(params, chord_grid, angle_grid)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        magnitude = np.log(implied / res_total)
+    cells = np.argwhere(_sign_change(direction) & _sign_change(magnitude))
+    model = TetherModel(params)
+    found: list[Equilibrium] = []
+    for i, j in cells:
+        guess = 0.5 * (chord[i] + chord[i + 1]), 0.5 * (angle[j] + angle[j + 1])
+        equilibrium = _polish(model, res_u_ohm, res_total, guess[0] * math.cos(guess[1]),
+                              guess[0] * math.sin(guess[1]))
+        if equilibrium is None or equilibrium.quadrant not in quadrants:
+            continue
+        if all(math.hypot(e.x_m - equilibrium.x_m, e.y_m - equilibrium.y_m) > 1e-3 for e in found):
+            found.append(equilibrium)
+    return sorted(found, key=lambda e: (e.quadrant, -abs(e.x_m)))
+
+
+def _polish(model: TetherModel, res_u_ohm: float, res_total: float, x_guess: float,
+            y_guess: float) -> Equilibrium | None:
+    scale = model.orbital_rate_rad_s**2
+
+    def residual(position: np.ndarray) -> list[float]:
+        try:
+            ax, ay = model.accelerations(position[0], position[1], 0.0, 0.0, res_total)
+        except TetherModelError:
+            return [1e3, 1e3]
+        return [ax / scale, ay / scale]
+
+    solution = root(residual, [x_guess, y_guess], method="hybr", options={"xtol": 1e-13})
+    x, y = (float(v) for v in solution.x)
+    # hybr may stop on "xtol too small" at a converged point: judge by the residual (m).
+    if max(abs(v) for v in residual(solution.x)) > 1e-6 or y >= 0.0:
+        return None
+    try:
+        evaluation = model.evaluate(x, y, 0.0, 0.0, res_total)
+        lin = linearize(model, [x, 0.0, y, 0.0], res_total)
+    except TetherModelError:
+        return None
+    return Equilibrium(x, y, res_u_ohm, res_total, 4 if x > 0.0 else 3, evaluation.tension_n,
+                       evaluation.current_a, evaluation.alpha_rad, lin)
+
+
+def equilibrium_in_quadrant(res_u_ohm: float, quadrant: int,
+                            params: TetherParameters | None = None) -> Equilibrium:
+    """The equilibrium of the paper's family in one quadrant (the largest |x_A| if several).
+
+    Raises
+    ------
+    ParameterError
+        If no equilibrium exists for these arguments.
+    """
+    candidates = find_equilibria(res_u_ohm, params, (quadrant,))
+    if not candidates:
+        raise ParameterError(
+            f"no relative equilibrium in quadrant {quadrant} for res_u_ohm = {res_u_ohm:g}")
+    return max(candidates, key=lambda e: abs(e.x_m))

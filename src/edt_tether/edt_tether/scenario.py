@@ -1,0 +1,147 @@
+"""A run described by plain values, validated, and turned into model, laws and actuator.
+
+The offline simulator, the CLI and the ROS nodes all build their objects here, so a lockstep
+ROS run and an offline run of the same scenario use identical objects and settings.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from edt_tether.actuator import Potentiometer, PotentiometerConfig
+from edt_tether.control.base import Controller
+from edt_tether.control.feedback_linearization import (
+    DEFAULT_K1_PER_S,
+    DEFAULT_K2_PER_S2,
+    FeedbackLinearizationController,
+)
+from edt_tether.control.hybrid import DEFAULT_SWITCH_RADIUS_M, HybridController
+from edt_tether.control.linear import PAPER_POLES_PER_S, LinearController
+from edt_tether.control.reference import QuinticReference
+from edt_tether.model.dynamics import TetherModel
+from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
+from edt_tether.model.errors import ParameterError
+from edt_tether.model.parameters import TetherParameters
+
+CONTROLLERS = ("linear", "fl", "hybrid")
+ACTUATORS = ("ideal", "potentiometer")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything that defines a closed-loop run. Defaults: the paper's Fig. 8 maneuver."""
+
+    controller: str = "fl"
+    from_res_u_ohm: float = 10.0
+    to_res_u_ohm: float = 50.0
+    quadrant: int = 3
+    maneuver_time_s: float = 30000.0
+    duration_s: float = 60000.0
+    initial_offset_m: tuple[float, float] = (0.0, 0.0)
+    poles_per_s: tuple[float, ...] = PAPER_POLES_PER_S
+    k1_per_s: float = DEFAULT_K1_PER_S
+    k2_per_s2: float = DEFAULT_K2_PER_S2
+    implicit_fl: bool = True
+    switch_radius_m: float = DEFAULT_SWITCH_RADIUS_M
+    actuator: str = "ideal"
+    potentiometer: PotentiometerConfig = field(default_factory=PotentiometerConfig)
+    control_period_s: float = 10.0
+    substep_s: float = 5.0
+    divergence_error_m: float = 3000.0
+    convergence_x_tolerance_m: float = 1.0
+    convergence_y_bound_m: float = 1000.0
+    tether: TetherParameters = field(default_factory=TetherParameters)
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ParameterError(f"controller = {self.controller!r} must be one of {', '.join(CONTROLLERS)}")
+        if self.actuator not in ACTUATORS:
+            raise ParameterError(f"actuator = {self.actuator!r} must be one of {', '.join(ACTUATORS)}")
+        if self.quadrant not in (3, 4):
+            raise ParameterError(f"quadrant = {self.quadrant!r} must be 3 or 4")
+        for name in ("from_res_u_ohm", "to_res_u_ohm"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0e5):
+                raise ParameterError(f"{name} = {value!r} must be in [0, 1e5] ohm")
+        for name in ("maneuver_time_s", "duration_s", "control_period_s", "substep_s",
+                     "divergence_error_m", "convergence_x_tolerance_m", "convergence_y_bound_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(f"{name} = {value!r} must be finite and > 0")
+        if self.duration_s < self.control_period_s:
+            raise ParameterError(f"duration_s = {self.duration_s!r} must be >= control_period_s")
+        if len(self.initial_offset_m) != 2 or not all(math.isfinite(v) for v in self.initial_offset_m):
+            raise ParameterError(f"initial_offset_m = {self.initial_offset_m!r} must be two finite numbers")
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Scenario:
+        """Build from plain values (YAML / JSON); unknown keys are an error naming them."""
+        known = {f.name for f in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise ParameterError(f"unknown scenario key(s): {', '.join(sorted(unknown))}")
+        values = dict(values)
+        if "tether" in values and isinstance(values["tether"], dict):
+            values["tether"] = TetherParameters(**values["tether"])
+        if "potentiometer" in values and isinstance(values["potentiometer"], dict):
+            values["potentiometer"] = PotentiometerConfig(**values["potentiometer"])
+        for key in ("initial_offset_m", "poles_per_s"):
+            if key in values:
+                values[key] = tuple(float(v) for v in values[key])
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class ScenarioSetup:
+    """The objects a run needs, built from a :class:`Scenario`."""
+
+    scenario: Scenario
+    model: TetherModel
+    start: Equilibrium
+    target: Equilibrium
+    controller: Controller
+    actuator: Potentiometer
+
+    @property
+    def initial_state(self) -> tuple[float, float, float, float]:
+        dx, dy = self.scenario.initial_offset_m
+        return (self.start.x_m + dx, 0.0, self.start.y_m + dy, 0.0)
+
+
+def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
+                     target: Equilibrium, start_time_s: float = 0.0) -> Controller:
+    """The control law named by ``scenario.controller``, for a maneuver start -> target."""
+    res_i = model.inherent_resistance_ohm
+    if scenario.controller == "linear":
+        return LinearController(target, res_i, scenario.poles_per_s)
+    reference = QuinticReference(start.x_m, target.x_m, scenario.maneuver_time_s, start_time_s)
+    nonlinear = FeedbackLinearizationController(model, reference, scenario.k1_per_s,
+                                                scenario.k2_per_s2, scenario.implicit_fl,
+                                                start.res_u_ohm)
+    if scenario.controller == "fl":
+        return nonlinear
+    return HybridController(nonlinear, LinearController(target, res_i, scenario.poles_per_s),
+                            reference.end_time_s, model.orbital_rate_rad_s,
+                            scenario.switch_radius_m)
+
+
+def build(scenario: Scenario) -> ScenarioSetup:
+    """Model, start and target equilibria, controller and actuator of a scenario.
+
+    Raises
+    ------
+    ParameterError
+        If the start or target resistance has no equilibrium in the scenario's quadrant.
+    """
+    model = TetherModel(scenario.tether)
+    start = equilibrium_in_quadrant(scenario.from_res_u_ohm, scenario.quadrant, scenario.tether)
+    target = equilibrium_in_quadrant(scenario.to_res_u_ohm, scenario.quadrant, scenario.tether)
+    controller = build_controller(scenario, model, start, target)
+    config = PotentiometerConfig.ideal() if scenario.actuator == "ideal" else scenario.potentiometer
+    initial = min(max(start.res_u_ohm, config.min_ohm), config.max_ohm)
+    return ScenarioSetup(scenario, model, start, target, controller, Potentiometer(config, initial))
