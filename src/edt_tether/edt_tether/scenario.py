@@ -37,6 +37,7 @@ class Scenario:
     from_res_u_ohm: float = 10.0
     to_res_u_ohm: float = 50.0
     quadrant: int = 3
+    to_quadrant: int | None = None
     maneuver_time_s: float = 30000.0
     duration_s: float = 60000.0
     initial_offset_m: tuple[float, float] = (0.0, 0.0)
@@ -61,6 +62,8 @@ class Scenario:
             raise ParameterError(f"actuator = {self.actuator!r} must be one of {', '.join(ACTUATORS)}")
         if self.quadrant not in (3, 4):
             raise ParameterError(f"quadrant = {self.quadrant!r} must be 3 or 4")
+        if self.to_quadrant not in (None, 3, 4):
+            raise ParameterError(f"to_quadrant = {self.to_quadrant!r} must be 3, 4 or null")
         for name in ("from_res_u_ohm", "to_res_u_ohm"):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0.0 <= value <= 1.0e5):
@@ -91,6 +94,11 @@ class Scenario:
             if key in values:
                 values[key] = tuple(float(v) for v in values[key])
         return cls(**values)
+
+    @property
+    def target_quadrant(self) -> int:
+        """Quadrant of the target equilibrium (``to_quadrant``, else ``quadrant``)."""
+        return self.quadrant if self.to_quadrant is None else self.to_quadrant
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -140,7 +148,7 @@ def build(scenario: Scenario) -> ScenarioSetup:
     """
     model = TetherModel(scenario.tether)
     start = equilibrium_in_quadrant(scenario.from_res_u_ohm, scenario.quadrant, scenario.tether)
-    target = equilibrium_in_quadrant(scenario.to_res_u_ohm, scenario.quadrant, scenario.tether)
+    target = equilibrium_in_quadrant(scenario.to_res_u_ohm, scenario.target_quadrant, scenario.tether)
     controller = build_controller(scenario, model, start, target)
     config = PotentiometerConfig.ideal() if scenario.actuator == "ideal" else scenario.potentiometer
     initial = min(max(start.res_u_ohm, config.min_ohm), config.max_ohm)
