@@ -147,8 +147,15 @@ def build(scenario: Scenario) -> ScenarioSetup:
         If the start or target resistance has no equilibrium in the scenario's quadrant.
     """
     model = TetherModel(scenario.tether)
-    start = equilibrium_in_quadrant(scenario.from_res_u_ohm, scenario.quadrant, scenario.tether)
-    target = equilibrium_in_quadrant(scenario.to_res_u_ohm, scenario.target_quadrant, scenario.tether)
+    ends = []
+    for name, res_u, quadrant in (("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant),
+                                  ("to_res_u_ohm", scenario.to_res_u_ohm, scenario.target_quadrant)):
+        try:
+            ends.append(equilibrium_in_quadrant(res_u, quadrant, scenario.tether))
+        except ParameterError:
+            raise ParameterError(
+                f"{name} = {res_u:g} ohm has no relative equilibrium in quadrant {quadrant}") from None
+    start, target = ends
     controller = build_controller(scenario, model, start, target)
     config = PotentiometerConfig.ideal() if scenario.actuator == "ideal" else scenario.potentiometer
     initial = min(max(start.res_u_ohm, config.min_ohm), config.max_ohm)

@@ -63,12 +63,10 @@ class SimulationResult:
         times = np.asarray(self.time_s)
         final = states[-1]
         after = states[times >= scenario.maneuver_time_s] if scenario.controller != "linear" else states
-        if len(after) == 0:
-            after = states[-1:]
         y_after = after[:, 2]
         ok = self.failure is None
         converged = bool(
-            ok and abs(final[0] - target.x_m) <= scenario.convergence_x_tolerance_m
+            ok and len(y_after) > 0 and abs(final[0] - target.x_m) <= scenario.convergence_x_tolerance_m
             and float(np.max(np.abs(y_after - target.y_m))) <= scenario.convergence_y_bound_m)
         applied_total = np.asarray(self.res_u_applied_ohm) + res_i
         switch = getattr(self.setup.controller, "switch_time_s", None)
@@ -77,7 +75,7 @@ class SimulationResult:
             "converged": converged,
             "failure": self.failure,
             "final_error_m": float(math.hypot(final[0] - target.x_m, final[2] - target.y_m)),
-            "y_peak_to_peak_after_maneuver_m": float(np.ptp(y_after)),
+            "y_peak_to_peak_after_maneuver_m": float(np.ptp(y_after)) if len(y_after) else None,
             "res_total_min_ohm": float(applied_total.min()),
             "res_total_max_ohm": float(applied_total.max()),
             "res_u_commanded_min_ohm": float(min(self.res_u_commanded_ohm)),

@@ -34,9 +34,9 @@ def place_gain(a_matrix: np.ndarray, b_vector: np.ndarray, poles: Sequence[float
         raise ParameterError(f"poles must be 4 values (one per state), got {len(poles)}")
     for pole in poles:
         if not (math.isfinite(pole.real) and math.isfinite(pole.imag) and pole.real < 0.0):
-            raise ParameterError(f"pole {pole} must be finite with a negative real part")
+            raise ParameterError(f"poles: {pole} must be finite with a negative real part")
     if len(set(poles)) != 4:
-        raise ParameterError(f"poles {poles} must be distinct for single-input placement")
+        raise ParameterError(f"poles: {poles} must be distinct for single-input placement")
     gain = control.place(a_matrix, b_vector.reshape(4, 1), poles)
     return np.asarray(gain, dtype=float).reshape(4)
 

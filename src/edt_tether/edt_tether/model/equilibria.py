@@ -10,6 +10,12 @@ fixed by the chord length up to the tiny elastic stretch, this splits into
 The direction condition does not depend on Res, so a grid scan over the lower half plane
 finds every crossing of both conditions; each is then polished with scipy's ``root`` on the
 exact elastic model.
+
+On B's own orbit circle R_A = R0 (x_A = -y_A^2 / (2 R0)) both the EMF (Eq. 14 is
+proportional to R_A^2 - R0^2) and the gravity-minus-centrifugal force vanish, so the residual
+of Eq. (22) tends to zero there with a slack, zero-current tether: a continuum of degenerate
+co-orbital "equilibria" along e_theta. Roots with |I| below ``DEGENERATE_CURRENT_A`` are
+those points and are not reported (docs/model.md explains them).
 """
 
 from __future__ import annotations
@@ -24,6 +30,9 @@ from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.errors import ParameterError, TetherModelError
 from edt_tether.model.linearization import Linearization, linearize
 from edt_tether.model.parameters import TetherParameters
+
+#: Roots of Eq. (22) with less current than this (A) are the degenerate co-orbital points.
+DEGENERATE_CURRENT_A = 1.0e-4
 
 
 @dataclass(frozen=True)
@@ -106,7 +115,7 @@ def find_equilibria(res_u_ohm: float, params: TetherParameters | None = None,
     res_total = res_u_ohm + params.inherent_resistance_ohm
     length = params.tether_length_m
     # Denser near the straight tether, where the high-resistance equilibria sit.
-    chord = length * (1.0 - np.geomspace(0.98, 2e-5, chord_points))
+    chord = length * (1.0 - np.geomspace(0.98, 1e-10, chord_points))
     angle = np.linspace(-math.pi + 1e-6, -1e-6, angle_points)
     chord_grid, angle_grid = np.meshgrid(chord, angle, indexing="ij")
     direction, implied = _scan_conditions(params, chord_grid, angle_grid)
@@ -146,6 +155,8 @@ def _polish(model: TetherModel, res_u_ohm: float, res_total: float, x_guess: flo
         evaluation = model.evaluate(x, y, 0.0, 0.0, res_total)
         lin = linearize(model, [x, 0.0, y, 0.0], res_total)
     except TetherModelError:
+        return None
+    if abs(evaluation.current_a) < DEGENERATE_CURRENT_A:
         return None
     return Equilibrium(x, y, res_u_ohm, res_total, 4 if x > 0.0 else 3, evaluation.tension_n,
                        evaluation.current_a, evaluation.alpha_rad, lin)
