@@ -1,0 +1,88 @@
+# Entry points for developers and CI. Nothing needs to be sourced or exported first.
+#   make venv       create .venv and install requirements.txt (a no-op when nothing changed)
+#   make test       ruff, then pytest
+#   make run        default closed-loop run
+#   make bench      every benchmarks/bench_*.py
+#   make lint       ruff only
+#   make clean      build outputs and caches (make distclean also removes .venv)
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+
+# ament_index_python (share/ lookups) finds packages through AMENT_PREFIX_PATH: the venv
+# prefix holds the ROS wheels and both packages of this repository. ROS logs stay in the tree.
+ROS_ENV := AMENT_PREFIX_PATH=$(abspath $(VENV)) \
+	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
+	ROS_LOG_DIR=$(abspath log/ros)
+
+LINT_PATHS = $(wildcard src tests benchmarks)
+
+INTERFACE_FILES := $(wildcard msg_defs/edt_interfaces/package.xml \
+	msg_defs/edt_interfaces/CMakeLists.txt msg_defs/edt_interfaces/pyproject.toml \
+	msg_defs/edt_interfaces/msg/*.msg msg_defs/edt_interfaces/srv/*.srv \
+	msg_defs/edt_interfaces/action/*.action)
+# The Python code is installed in editable mode: only packaging and installed data need a reinstall.
+EDT_FILES := $(wildcard src/edt_tether/setup.py src/edt_tether/setup.cfg \
+	src/edt_tether/package.xml src/edt_tether/edt_tether/config/*.yaml \
+	launch_scripts/*.py launch_scripts/*.yaml)
+
+# pip rebuilds a local package on every install, so each part of the venv has its own stamp and
+# .venv/.installed says that all of requirements.txt is in.
+STAMP := $(VENV)/.installed
+STAMP_PINNED := $(VENV)/.installed-pinned
+STAMP_INTERFACES := $(VENV)/.installed-edt_interfaces
+STAMP_EDT := $(VENV)/.installed-edt_tether
+
+.PHONY: venv test run bench lint clean distclean
+
+venv: $(STAMP)
+
+$(VPY):
+	$(PYTHON) -m venv $(VENV)
+
+# Everything but the two local lines. COLCON_IGNORE keeps colcon from taking the wheels'
+# share/*/package.xml for packages of a workspace that contains .venv.
+$(STAMP_PINNED): requirements.txt | $(VPY)
+	grep -v -E '^(\./|-e )' requirements.txt > $(VENV)/requirements-pinned.txt
+	$(VPY) -m pip install -r $(VENV)/requirements-pinned.txt
+	touch $(VENV)/COLCON_IGNORE $@
+
+# Built against the venv itself (its build tools come from requirements.txt): twice as fast as
+# pip's isolated build, and the generated C extension is compiled against the runtime numpy.
+# AMENT_PREFIX_PATH and CMAKE_PREFIX_PATH are cleared so that a sourced ROS install cannot leak
+# in; msg_defs/edt_interfaces/CMakeLists.txt then uses the prefix of the venv.
+$(STAMP_INTERFACES): $(STAMP_PINNED) $(INTERFACE_FILES)
+	env -u AMENT_PREFIX_PATH -u CMAKE_PREFIX_PATH -u _ROS_WHEELS_BOOTSTRAP_COMPLETE \
+		$(VPY) -m pip install --no-build-isolation --no-deps ./msg_defs/edt_interfaces
+	touch $@
+
+$(STAMP_EDT): $(STAMP_PINNED) $(EDT_FILES)
+	$(VPY) -m pip install --no-deps -e ./src/edt_tether
+	touch $@
+
+$(STAMP): $(STAMP_PINNED) $(STAMP_INTERFACES) $(STAMP_EDT)
+	touch $@
+
+lint: venv
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+
+# pytest's exit code 5 (no test collected) fails the target like any other non-zero code.
+test: venv
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(ROS_ENV) $(VPY) -m pytest -q tests
+
+run: venv
+	$(ROS_ENV) $(VENV)/bin/edt run-default
+
+bench: venv
+	@set -e; for f in $(sort $(wildcard benchmarks/bench_*.py)); do \
+		echo "== $$f"; $(ROS_ENV) $(VPY) $$f; done
+
+clean:
+	rm -rf build install log .pytest_cache .ruff_cache
+	find . -path ./$(VENV) -prune -o \( -name __pycache__ -o -name '*.egg-info' \) -type d -print \
+		| xargs rm -rf
+
+distclean: clean
+	rm -rf $(VENV)
