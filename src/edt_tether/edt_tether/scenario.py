@@ -117,8 +117,13 @@ class ScenarioSetup:
 
     @property
     def initial_state(self) -> tuple[float, float, float, float]:
-        dx, dy = self.scenario.initial_offset_m
-        return (self.start.x_m + dx, 0.0, self.start.y_m + dy, 0.0)
+        return initial_state(self.scenario, self.start)
+
+
+def initial_state(scenario: Scenario, start: Equilibrium) -> tuple[float, float, float, float]:
+    """Z_0: the start equilibrium moved by ``initial_offset_m`` (at rest)."""
+    dx, dy = scenario.initial_offset_m
+    return (start.x_m + dx, 0.0, start.y_m + dy, 0.0)
 
 
 def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
@@ -157,6 +162,12 @@ def build(scenario: Scenario) -> ScenarioSetup:
                 f"{name} = {res_u:g} ohm has no relative equilibrium in quadrant {quadrant}") from None
     start, target = ends
     controller = build_controller(scenario, model, start, target)
+    return ScenarioSetup(scenario, model, start, target, controller,
+                         build_actuator(scenario, start.res_u_ohm))
+
+
+def build_actuator(scenario: Scenario, start_res_u_ohm: float) -> Potentiometer:
+    """The actuator named by ``scenario.actuator``, its wiper at the start resistance (clamped)."""
     config = PotentiometerConfig.ideal() if scenario.actuator == "ideal" else scenario.potentiometer
-    initial = min(max(start.res_u_ohm, config.min_ohm), config.max_ohm)
-    return ScenarioSetup(scenario, model, start, target, controller, Potentiometer(config, initial))
+    initial = min(max(start_res_u_ohm, config.min_ohm), config.max_ohm)
+    return Potentiometer(config, initial)

@@ -40,6 +40,10 @@ class SimulationResult:
     authority_lost_count: int = 0
     failure: str | None = None
     wall_time_s: float = 0.0
+    infeasible_command_count: int | None = None
+    """Set by a run whose actuator is not ``setup.actuator`` (a ROS run); None: read it there."""
+    hybrid_switch_time_s: float | None = None
+    """Set by a run whose controller is not ``setup.controller``; None: read it there."""
 
     def record(self, time_s: float, state, command, applied: float) -> None:
         self.time_s.append(time_s)
@@ -69,7 +73,12 @@ class SimulationResult:
             ok and len(y_after) > 0 and abs(final[0] - target.x_m) <= scenario.convergence_x_tolerance_m
             and float(np.max(np.abs(y_after - target.y_m))) <= scenario.convergence_y_bound_m)
         applied_total = np.asarray(self.res_u_applied_ohm) + res_i
-        switch = getattr(self.setup.controller, "switch_time_s", None)
+        switch = self.hybrid_switch_time_s
+        if switch is None:
+            switch = getattr(self.setup.controller, "switch_time_s", None)
+        infeasible = self.infeasible_command_count
+        if infeasible is None:
+            infeasible = self.setup.actuator.infeasible_count
         return {
             "ok": ok,
             "converged": converged,
@@ -79,7 +88,7 @@ class SimulationResult:
             "res_total_min_ohm": float(applied_total.min()),
             "res_total_max_ohm": float(applied_total.max()),
             "res_u_commanded_min_ohm": float(min(self.res_u_commanded_ohm)),
-            "infeasible_command_count": int(self.setup.actuator.infeasible_count),
+            "infeasible_command_count": int(infeasible),
             "wall_time_s": self.wall_time_s,
             "controller": scenario.controller,
             "target_x_m": target.x_m,
