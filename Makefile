@@ -38,7 +38,10 @@ STAMP_EDT := $(VENV)/.installed-edt_tether
 
 venv: $(STAMP)
 
+# A fresh Debian machine may lack python3-venv, the Python headers, cmake or g++: the
+# script installs them with apt-get when run as root, or names them and stops.
 $(VPY):
+	./.ci/system-deps.sh $(PYTHON)
 	$(PYTHON) -m venv $(VENV)
 
 # Everything but the two local lines. COLCON_IGNORE keeps colcon from taking the wheels'
