@@ -37,13 +37,13 @@ def _finite(name: str, positive: bool = False, non_negative: bool = False):
         try:
             value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
         if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
         if positive and value <= 0.0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
         if non_negative and value < 0.0:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {text}")
+            raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
         return value
     parse.__name__ = name
     return parse
