@@ -18,7 +18,7 @@ from edt_tether.control.feedback_linearization import (
     FeedbackLinearizationController,
 )
 from edt_tether.control.hybrid import DEFAULT_SWITCH_RADIUS_M, HybridController
-from edt_tether.control.linear import PAPER_POLES_PER_S, LinearController
+from edt_tether.control.linear import PAPER_POLES_PER_S, LinearController, validate_poles
 from edt_tether.control.reference import QuinticReference
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
@@ -77,6 +77,8 @@ class Scenario:
             raise ParameterError(f"duration_s = {self.duration_s!r} must be >= control_period_s")
         if len(self.initial_offset_m) != 2 or not all(math.isfinite(v) for v in self.initial_offset_m):
             raise ParameterError(f"initial_offset_m = {self.initial_offset_m!r} must be two finite numbers")
+        # checked whatever the controller: a run can switch to the linear law later (hybrid, ROS)
+        validate_poles(self.poles_per_s)
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> Scenario:

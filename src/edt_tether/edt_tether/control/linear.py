@@ -20,8 +20,8 @@ from edt_tether.model.errors import ParameterError
 PAPER_POLES_PER_S = (-2.5e-3, -2.0e-3, -1.5e-3, -1.0e-3)
 
 
-def place_gain(a_matrix: np.ndarray, b_vector: np.ndarray, poles: Sequence[float]) -> np.ndarray:
-    """Gain row K (ohm per state unit) with eig(A - b K) = poles.
+def validate_poles(poles: Sequence[complex]) -> list[complex]:
+    """The poles as complex numbers, checked.
 
     Raises
     ------
@@ -37,6 +37,18 @@ def place_gain(a_matrix: np.ndarray, b_vector: np.ndarray, poles: Sequence[float
             raise ParameterError(f"poles: {pole} must be finite with a negative real part")
     if len(set(poles)) != 4:
         raise ParameterError(f"poles: {poles} must be distinct for single-input placement")
+    return poles
+
+
+def place_gain(a_matrix: np.ndarray, b_vector: np.ndarray, poles: Sequence[float]) -> np.ndarray:
+    """Gain row K (ohm per state unit) with eig(A - b K) = poles.
+
+    Raises
+    ------
+    ParameterError
+        If the poles are invalid (see :func:`validate_poles`).
+    """
+    poles = validate_poles(poles)
     gain = control.place(a_matrix, b_vector.reshape(4, 1), poles)
     return np.asarray(gain, dtype=float).reshape(4)
 

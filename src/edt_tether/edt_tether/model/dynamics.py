@@ -104,7 +104,9 @@ class TetherModel:
         emf = self._b0_omega * (self._r0 * x_m + self._quadratic * (x_m * x_m + y_m * y_m))
         current = emf / res_total_ohm
         sign = 1.0 if current > 0.0 else -1.0
-        if not current * sign * self._b0 >= self._min_load:
+        load = current * sign * self._b0
+        # load > 0 too: min_current_a = 0 is allowed, and a zero load has no arc (R_t = T / k).
+        if not (load >= self._min_load and load > 0.0):
             if not math.isfinite(current) or not math.isfinite(res_total_ohm):
                 raise NonFiniteStateError(f"non-finite position ({x_m!r}, {y_m!r}) or resistance")
             raise ZeroCurrentError(
