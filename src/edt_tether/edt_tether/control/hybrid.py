@@ -6,9 +6,12 @@ A near the target equilibrium, the linear law removes the residual y_A oscillati
 Switching rule (latched, evaluated at every control step): switch once the reference has
 reached its end (t >= end of maneuver) AND the weighted state error is inside the switching
 ball, ``|x - x*| / r + |y - y*| / r + (|x_dot| + |y_dot|) / (w r) <= 1`` with
-r = ``switch_radius_m`` and w the orbital rate. The ball is chosen small compared with the
-linear law's domain of attraction at well-curved equilibria (Fig. 5 converges from 2.3 km
-away), so the hand-over does not start a transient the linear law cannot absorb.
+r = ``switch_radius_m`` and w the orbital rate. By the end of the maneuver the feedback
+linearization has brought x_A within metres of x*, so the ball mostly bounds the residual
+y_A oscillation. It is not a stability guarantee: the linear law's domain of attraction
+depends on the equilibrium (about 1 km at 10 ohm, about 1 m at 120 ohm, see
+docs/reproduction/REPORT.md, Fig. 7 rows); the hand-over is checked on the paper's Fig. 8
+maneuver.
 """
 
 from __future__ import annotations
