@@ -75,8 +75,11 @@ test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	$(ROS_ENV) $(VPY) -m pytest -q tests
 
+# The paper's Fig. 8 maneuver on the three ROS 2 nodes (lockstep): plot and JSON summary in run_output/.
 run: venv
-	$(ROS_ENV) $(VENV)/bin/edt run-default
+	mkdir -p run_output
+	$(ROS_ENV) $(VENV)/bin/edt launch --mode lockstep --plot run_output/fig8.png \
+		--summary run_output/summary.json
 
 bench: venv
 	@set -e; for f in $(sort $(wildcard benchmarks/bench_*.py)); do \

@@ -12,6 +12,12 @@
   <depend>rosgraph_msgs</depend>
   <depend>diagnostic_msgs</depend>
   <depend>edt_interfaces</depend>
+  <depend>builtin_interfaces</depend>
+
+  <!-- launch/edt_system.launch.py (ros2 launch); the pip install has no launch and uses edt launch -->
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -1,0 +1,17 @@
+# Default parameters of actuator_node (docs/ros.md has the table with ranges).
+# Default: the ideal actuator of the paper, wiper at the start equilibrium's 10 ohm.
+actuator_node:
+  ros__parameters:
+    use_sim_time: true
+    actuator: ideal                      # ideal | potentiometer
+    potentiometer:                       # used when actuator is potentiometer
+      min_ohm: 0.0                       # [ohm]
+      max_ohm: 1000.0                    # [ohm]
+      rate_limit_ohm_s: 10.0             # [ohm/s]
+      time_constant_s: 1.0               # first-order lag [s]
+      quantization_ohm: 0.1              # [ohm]
+    from_res_u_ohm: 10.0                 # wiper at start [ohm]
+    control_period_s: 10.0               # [s]
+    max_command_ohm: 1.0e+06             # larger commands are malformed [ohm]
+    max_step_jump: 1000000               # largest accepted gap between command steps
+    diagnostics_period_s: 1.0            # [s] wall time

@@ -1,0 +1,343 @@
+"""What the three nodes share: topics, QoS, time stamps, message checks, diagnostics, main loop.
+
+Topics and QoS (chosen per topic; all three loop topics use the same profile)
+
+=========================  ============================  ==========================================
+topic                      type                          QoS
+=========================  ============================  ==========================================
+/edt/tether_state          edt_interfaces/TetherState    reliable, transient-local; writers keep-last
+/edt/resistance_command    edt_interfaces/ResistanceCmd  1000, loop readers keep-last 10, observers
+/edt/actuator_state        edt_interfaces/ActuatorState  (launcher, recorder) keep-last 100000
+/clock                     rosgraph_msgs/Clock           best-effort, keep-last 1, volatile
+/diagnostics               diagnostic_msgs/Diagnostic…   reliable, keep-last 10, volatile
+=========================  ============================  ==========================================
+
+- Reliable: in lockstep a lost sample would stall the loop; in realtime a lost command would
+  silently hold the resistor.
+- Writers keep the last 1000 samples: a reliable keep-last writer drops a sample that a slow
+  reader has not acknowledged once its history is full, so an observer that lags behind the
+  loop for a moment (a loaded machine; the launcher collects all three topics) would lose
+  steps with a short history. 1000 steps are ~1 s of lockstep at full speed; memory stays
+  bounded (~0.3 MB per topic).
+- Loop readers keep the last 10: lockstep has one sample in flight per topic, so any depth
+  works; in realtime a node that falls behind (a retarget solves an equilibrium for ~1 s) gets
+  the newest ten and skips the rest instead of replaying stale steps.
+- Observers keep 100000 so that nothing is dropped on their side either.
+- Transient-local: a reader that matches after the first sample was written (discovery of the
+  controller -> actuator link may complete after the plant saw both endpoints) still gets it,
+  so the lockstep start cannot lose step 0. Volatile readers (``ros2 topic echo``) stay
+  compatible.
+- /clock as ROS itself does (rclpy's TimeSource subscribes best-effort, depth 1; rclcpp's
+  ClockQoS): only the newest time matters. The loop never depends on /clock: every message
+  carries its step index and sim-time stamp. The plant rate-limits it (``clock_max_rate_hz``):
+  each one costs every use_sim_time node a callback.
+- /diagnostics as diagnostic_updater publishes it.
+
+Every incoming message is checked (non-finite, negative or out-of-range fields, stamp not
+matching its step, stale or out-of-order step); a bad one is counted, reported on /diagnostics
+and never applied. Callbacks are wrapped so that no message can raise out of the executor.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable
+from contextlib import ExitStack
+from importlib import resources
+from typing import Any
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from edt_tether.nodes.params import ConfigError
+
+TETHER_STATE_TOPIC = "/edt/tether_state"
+RESISTANCE_COMMAND_TOPIC = "/edt/resistance_command"
+ACTUATOR_STATE_TOPIC = "/edt/actuator_state"
+CLOCK_TOPIC = "/clock"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+
+#: History depths of the three loop topics (see the module docstring).
+LOOP_WRITER_DEPTH = 1000
+LOOP_READER_DEPTH = 10
+OBSERVER_DEPTH = 100_000
+
+
+def _loop_qos(depth: int) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+LOOP_PUB_QOS = _loop_qos(LOOP_WRITER_DEPTH)
+LOOP_SUB_QOS = _loop_qos(LOOP_READER_DEPTH)
+OBSERVER_QOS = _loop_qos(OBSERVER_DEPTH)
+#: For tools and tests that publish on a loop topic.
+LOOP_QOS = LOOP_PUB_QOS
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+
+#: Environment variable choosing the executor (:func:`make_executor`): ``events`` or ``single``.
+EXECUTOR_VARIABLE = "EDT_EXECUTOR"
+#: A stamp may differ from step * period by this much (ns): rounding of other publishers.
+STAMP_TOLERANCE_NS = 1000
+#: Exit status of a node that cannot start with its parameters.
+EXIT_CONFIG = 2
+#: Exit status of a node that stopped on an unexpected error.
+EXIT_ERROR = 1
+
+
+def to_stamp(time_s: float) -> Time:
+    """Sim time (s, >= 0) as a builtin_interfaces/Time, rounded to the nanosecond."""
+    total_ns = round(time_s * 1e9)
+    return Time(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
+
+
+def stamp_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def stamp_matches(stamp: Time, time_s: float) -> bool:
+    """Whether a message stamp is the sim time ``time_s`` of its step."""
+    return abs(stamp_ns(stamp) - round(time_s * 1e9)) <= STAMP_TOLERANCE_NS
+
+
+def bad_fields(msg: Any, finite: Iterable[str], non_negative: Iterable[str] = (),
+               limit: float = math.inf) -> str | None:
+    """The first field of ``msg`` that is non-finite, negative (if listed) or beyond ``limit``."""
+    non_negative = set(non_negative)
+    for name in finite:
+        value = getattr(msg, name)
+        if not math.isfinite(value):
+            return f"{name} = {value!r} is not finite"
+        if name in non_negative and value < 0.0:
+            return f"{name} = {value!r} is negative"
+        if abs(value) > limit:
+            return f"{name} = {value!r} is beyond +-{limit:g}"
+    return None
+
+
+class StepSequence:
+    """Which step indices to accept: each must be newer than the last, by at most ``max_jump``.
+
+    A stale (not newer) or too-far step is refused, so a duplicate or one garbage index cannot
+    move the sequence. After :attr:`RESYNC` refused steps that are themselves increasing by at
+    most ``max_jump`` (a late start in realtime mode, a restarted plant), the sequence follows
+    them.
+    """
+
+    RESYNC = 3
+
+    def __init__(self, max_jump: int) -> None:
+        self.max_jump = max_jump
+        self.last: int | None = None
+        self._refused: list[int] = []
+
+    def check(self, step: int) -> str:
+        """``"ok"``/``"resync"`` (accepted: :attr:`last` becomes ``step``), ``"stale"`` or ``"jump"``."""
+        previous = -1 if self.last is None else self.last
+        if previous < step <= previous + self.max_jump:
+            self.last = step
+            self._refused.clear()
+            return "ok"
+        if self._refused and 0 < step - self._refused[-1] <= self.max_jump:
+            self._refused.append(step)
+        else:
+            self._refused = [step]
+        if len(self._refused) >= self.RESYNC:
+            self.last = step
+            self._refused.clear()
+            return "resync"
+        return "stale" if step <= previous else "jump"
+
+
+class Diagnostics:
+    """Counters and status of a node on /diagnostics.
+
+    Published every ``period_s`` (wall time, default 1 Hz) as a heartbeat, so that a reader
+    that joins late sees the node; a change is published as soon as the node is idle (no
+    callback since the previous check), so a run's final counters go out right after its last
+    step, and otherwise with the next heartbeat: never per step. Errors are published at once;
+    a warning (a refused message) with the next tick, and it holds for :attr:`WARN_HOLD_PERIODS`
+    heartbeats after the last one before the level returns to OK.
+    """
+
+    WARN_HOLD_PERIODS = 5
+
+    def __init__(self, node: Node, period_s: float) -> None:
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.period_s = period_s
+        self.counters: Counter[str] = Counter()
+        self.values: dict[str, Any] = {}
+        self.level = DiagnosticStatus.OK
+        self.message = "ok"
+        self._changed = True
+        self._urgent = False
+        self._last_publish = -math.inf
+        self._last_warning = -math.inf
+
+    def count(self, name: str, amount: int = 1) -> None:
+        self.counters[name] += amount
+        self._changed = True
+
+    def set(self, **values: Any) -> None:
+        for key, value in values.items():
+            if self.values.get(key, self) != value:
+                self.values[key] = value
+                self._changed = True
+
+    def status(self, level: bytes, message: str) -> None:
+        """Set the status; an error is published immediately."""
+        self.level, self.message = level, message
+        self._changed = True
+        if level == DiagnosticStatus.ERROR:
+            self.publish()
+
+    def warn(self, message: str) -> None:
+        """Level WARN with ``message`` (an ERROR stays), published at the next tick."""
+        self._last_warning = time.monotonic()
+        self.values["last_error"] = message
+        if self.level != DiagnosticStatus.ERROR:
+            self.level, self.message = DiagnosticStatus.WARN, message
+        self._changed = self._urgent = True
+
+    def tick(self, idle: bool) -> None:
+        now = time.monotonic()
+        if (self.level == DiagnosticStatus.WARN
+                and now - self._last_warning >= self.WARN_HOLD_PERIODS * self.period_s):
+            self.level, self.message = DiagnosticStatus.OK, "ok"
+            self._changed = True
+        if now - self._last_publish >= self.period_s or (self._changed and (idle or self._urgent)):
+            self.publish()
+
+    def publish(self) -> None:
+        values = {**self.values, **self.counters}
+        status = DiagnosticStatus(
+            level=self.level, name=self._node.get_name(), message=self.message,
+            hardware_id="edt", values=[KeyValue(key=k, value=_text(v)) for k, v in sorted(values.items())])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(array)
+        self._changed = self._urgent = False
+        self._last_publish = time.monotonic()
+
+
+def _text(value: Any) -> str:
+    if value is None:
+        return ""
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+class EdtNode(Node):
+    """Base of the three nodes: guarded callbacks, diagnostics, the hook of the main loop."""
+
+    def __init__(self, node_name: str) -> None:
+        super().__init__(node_name)
+        self.diagnostics = Diagnostics(self, 1.0)
+        self._activity = 0
+        self._seen_activity = 0
+
+    def guard(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``callback`` that counts and logs any exception instead of raising into the executor."""
+
+        def guarded(msg: Any) -> None:
+            self._activity += 1
+            try:
+                callback(msg)
+            except Exception as error:  # noqa: BLE001 - a node must survive any message
+                self.diagnostics.count("callback_errors")
+                self.get_logger().error(f"{callback.__name__}: {type(error).__name__}: {error}",
+                                        throttle_duration_sec=1.0)
+
+        guarded.__name__ = callback.__name__
+        return guarded
+
+    def reject(self, what: str, reason: str) -> None:
+        """Count a refused message, say why (throttled log) and raise a WARN on /diagnostics."""
+        self.diagnostics.count(what)
+        self.diagnostics.warn(f"{what}: {reason}")
+        self.get_logger().warning(f"{what}: {reason}", throttle_duration_sec=1.0)
+
+    def spin_timeout_s(self) -> float:
+        """Longest wait of the next ``spin_once`` (the main loop's tick resolution)."""
+        return 0.05
+
+    def tick(self) -> None:
+        """Called by the main loop after every ``spin_once``."""
+        idle = self._activity == self._seen_activity
+        self._seen_activity = self._activity
+        self.diagnostics.tick(idle)
+
+
+def make_executor(context: Context | None = None) -> Executor:
+    """rclpy's EventsExecutor (C++), else the SingleThreadedExecutor; ``EDT_EXECUTOR=single`` forces
+    the latter.
+
+    A node's main loop wakes once per message; the SingleThreadedExecutor rebuilds its wait set
+    in Python on every ``spin_once`` (~0.5 ms with a node's parameter services, action server and
+    subscriptions), which bounded the lockstep loop at 330-540 steps/s; the EventsExecutor ran
+    the same three nodes at 840-1150 steps/s, measured back to back.
+    """
+    if os.environ.get(EXECUTOR_VARIABLE, "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | None = None) -> int:
+    """``main()`` of a node: init with the package defaults, spin, exit cleanly.
+
+    The node's package YAML is passed as the first ``--params-file``, so the user's own files
+    and ``-p`` overrides win. Returns the process exit status: 0 after Ctrl-C / SIGTERM,
+    2 (one line on stderr) when a parameter is invalid at start-up.
+    """
+    argv = list(sys.argv if argv is None else argv)
+    filename = node_name.removesuffix("_node") + ".yaml"
+    # SIGINT / SIGTERM only set a flag that the loop reads within one spin timeout (<= 50 ms):
+    # rclpy's own handlers shut the context down under the executor (an RCLError in spin_once)
+    # and re-raise KeyboardInterrupt wherever the node happens to be, e.g. in destroy_node().
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: stop.append(signum))
+    with ExitStack() as stack:
+        defaults = stack.enter_context(
+            resources.as_file(resources.files("edt_tether").joinpath("config", filename)))
+        rclpy.init(args=[argv[0], "--ros-args", "--params-file", str(defaults), "--", *argv[1:]],
+                   signal_handler_options=SignalHandlerOptions.NO)
+        node: EdtNode | None = None
+        try:
+            node = factory()
+            executor = make_executor()
+            executor.add_node(node)
+            while rclpy.ok() and not stop:
+                executor.spin_once(timeout_sec=node.spin_timeout_s())
+                node.tick()
+        except ConfigError as error:
+            print(error, file=sys.stderr)
+            return EXIT_CONFIG
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,380 @@
+"""controller_node: the linear / feedback-linearization / hybrid law on /edt/tether_state.
+
+For every accepted TetherState step k it publishes ResistanceCommand step k, computed by the
+law of :func:`edt_tether.scenario.build_controller` at t_k = k * control_period_s (the time
+simulate() uses, not the rounded stamp). Before the command it applies simulate()'s
+divergence rule; a divergence or a model error stops the commands and is reported on
+/diagnostics in simulate()'s words, until a new maneuver is set.
+
+A law may ask for Res_u < 0 (more conductance than exists). The node publishes 0 ohm, the
+physical floor, instead: the actuator refuses negative commands as malformed, and clamping
+at 0 before clamping to the actuator range [min, max] (min >= 0) is what the actuator model
+does with the raw value, so the trajectory is unchanged. Such commands are counted
+(``infeasible_commands``) and the raw minimum is reported (``res_u_law_min_ohm``).
+
+Switching at run time
+- parameters: a change of ``to_res_u_ohm`` or ``to_quadrant`` starts a new maneuver from the
+  current target equilibrium at the next state's time; a change of the law's settings
+  (``controller``, gains, poles, ``maneuver_time_s``, ...) rebuilds the law for the maneuver
+  in progress (same start and start time). The new target is solved and the law built inside
+  the parameter callback, so an infeasible target or bad poles are rejected with the reason.
+- the ``/maneuver`` action (edt_interfaces/action/Maneuver): a goal sets those parameters and
+  always starts a new maneuver; feedback every ``feedback_every_steps`` states; the goal ends
+  once the reference has reached its end plus ``goal_settle_time_s``, succeeding when A is
+  within ``convergence_x_tolerance_m`` (x) and ``convergence_y_bound_m`` (y) of the target.
+  The execute coroutine only awaits a future that the state callback completes, so it never
+  blocks the step loop. A new goal or a parameter retarget aborts the active goal; a cancel
+  stops the tracking, and the law keeps the new target.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from edt_interfaces.action import Maneuver
+from edt_interfaces.msg import ResistanceCommand, TetherState
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ServerGoalHandle
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+
+from edt_tether.control.base import Controller
+from edt_tether.model.dynamics import TetherModel
+from edt_tether.model.equilibria import Equilibrium
+from edt_tether.model.errors import ParameterError, TetherModelError
+from edt_tether.nodes.common import (
+    LOOP_PUB_QOS,
+    LOOP_SUB_QOS,
+    RESISTANCE_COMMAND_TOPIC,
+    TETHER_STATE_TOPIC,
+    EdtNode,
+    StepSequence,
+    bad_fields,
+    run_node,
+    stamp_matches,
+)
+from edt_tether.nodes.params import (
+    DIAGNOSTICS_SPEC,
+    TETHER_SPECS,
+    NodeParameters,
+    ParamSpec,
+    named_equilibrium,
+    scenario_from_values,
+)
+from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
+
+NODE_NAME = "controller_node"
+ACTION_NAME = "/maneuver"
+SCENARIO_FIELDS = ("controller", "from_res_u_ohm", "quadrant", "to_res_u_ohm", "to_quadrant",
+                   "maneuver_time_s", "poles_per_s", "k1_per_s", "k2_per_s2", "implicit_fl",
+                   "switch_radius_m", "control_period_s", "divergence_error_m",
+                   "convergence_x_tolerance_m", "convergence_y_bound_m", "tether")
+#: A change of these starts a new maneuver; other law settings keep the maneuver in progress.
+RETARGET_PARAMETERS = ("to_res_u_ohm", "to_quadrant")
+#: |x|, |y| of a state beyond this (m) is not a relative position of a tethered pair.
+POSITION_LIMIT_M = 1.0e7
+_STATE_FLOATS = ("x_m", "y_m", "x_dot_m_s", "y_dot_m_s", "tension_n", "current_a", "emf_v",
+                 "alpha_rad", "radius_of_curvature_m", "res_total_ohm", "res_u_ohm")
+_STATE_NON_NEGATIVE = ("tension_n", "alpha_rad", "radius_of_curvature_m", "res_total_ohm", "res_u_ohm")
+_STATUSES = (TetherState.STATUS_OK, TetherState.STATUS_NEAR_STRAIGHT,
+             TetherState.STATUS_NEAR_ZERO_CURRENT, TetherState.STATUS_FAULT)
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("controller", str, "control law: linear (Sec. IV), fl (Sec. V) or hybrid",
+              choices=CONTROLLERS),
+    ParamSpec("from_res_u_ohm", float, "Res_u of the start equilibrium", "ohm", 0.0, 1.0e5,
+              read_only=True),
+    ParamSpec("quadrant", int, "quadrant (3 or 4) of the start equilibrium", low=3, high=4,
+              read_only=True),
+    ParamSpec("to_res_u_ohm", float, "Res_u of the target equilibrium", "ohm", 0.0, 1.0e5),
+    ParamSpec("to_quadrant", int, "quadrant of the target: 0 = same as quadrant, 3 or 4",
+              low=0, high=4),
+    ParamSpec("maneuver_time_s", float, "duration of the reference x_Ad(t)", "s", 1.0e-3, 1.0e9),
+    ParamSpec("poles_per_s", list, "closed-loop poles of the linear law (distinct, < 0)", "1/s",
+              -10.0, 0.0, length=4),
+    ParamSpec("k1_per_s", float, "K1 of Eq. (32)", "1/s", 0.0, 1.0e3),
+    ParamSpec("k2_per_s2", float, "K2 of Eq. (32)", "1/s^2", 0.0, 1.0e3),
+    ParamSpec("implicit_fl", bool, "solve Eq. (33) exactly (else: previous step's alpha and R_t)"),
+    ParamSpec("switch_radius_m", float, "hybrid: radius of the switching ball", "m", 0.0, 1.0e7),
+    ParamSpec("divergence_error_m", float, "stop when A is farther than this beyond its initial "
+              "distance from the target", "m", 1.0e-3, 1.0e9),
+    ParamSpec("convergence_x_tolerance_m", float, "Maneuver goal succeeds within this |x - x*|",
+              "m", 1.0e-6, 1.0e9),
+    ParamSpec("convergence_y_bound_m", float, "Maneuver goal succeeds within this |y - y*|",
+              "m", 1.0e-6, 1.0e9),
+    ParamSpec("control_period_s", float, "sim time between states (t_k = k * period)", "s",
+              1.0e-3, 1.0e5, read_only=True),
+    ParamSpec("max_step_jump", int, "largest accepted gap between consecutive state steps",
+              low=1, high=1_000_000_000),
+    ParamSpec("feedback_every_steps", int, "Maneuver feedback every this many states", low=1,
+              high=1_000_000),
+    ParamSpec("goal_settle_time_s", float, "Maneuver goal ends this long after the reference "
+              "has reached its end", "s", 0.0, 1.0e9),
+    DIAGNOSTICS_SPEC,
+) + TETHER_SPECS
+
+
+@dataclass
+class _Law:
+    """The law in use and the maneuver it flies."""
+
+    scenario: Scenario
+    start: Equilibrium
+    target: Equilibrium
+    start_time_s: float
+    controller: Controller
+
+
+@dataclass
+class _Goal:
+    """An accepted Maneuver goal, tracked by the state callback."""
+
+    handle: ServerGoalHandle
+    done: Future
+    start_time_s: float | None = None
+    states: int = 0
+    y_values: list[float] = field(default_factory=list)
+
+
+class ControllerNode(EdtNode):
+    """Wraps the control laws; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME)
+        self._equilibria: dict[tuple[float, int], Equilibrium] = {}
+        self._model: TetherModel | None = None
+        self._candidate: tuple[Scenario, Equilibrium] | None = None
+        self.params = NodeParameters(self, SPECS, self._check, self._apply)
+        values = self.params.values
+        scenario, target = self._candidate
+        start = self._equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant, scenario)
+        self._law = _Law(scenario, start, target, 0.0,
+                         build_controller(scenario, self._model, start, target, 0.0))
+        self._pending: tuple[Scenario, Equilibrium, bool] | None = None
+        self._force_new_maneuver = False
+        self._divergence_m: float | None = None
+        self._failure: str | None = None
+        self._goal: _Goal | None = None
+        self._steps = StepSequence(values["max_step_jump"])
+        self._law_min_ohm = math.inf
+        self.diagnostics.period_s = values["diagnostics_period_s"]
+
+        self._command_pub = self.create_publisher(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
+        self.create_subscription(TetherState, TETHER_STATE_TOPIC, self.guard(self._on_state), LOOP_SUB_QOS)
+        self._action = ActionServer(self, Maneuver, ACTION_NAME, execute_callback=self._execute,
+                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel)
+        self._report_law()
+        self.get_logger().info(
+            f"{scenario.controller} law ready: target ({target.x_m:.1f}, {target.y_m:.1f}) m")
+
+    def _equilibrium(self, name: str, res_u_ohm: float, quadrant: int, scenario: Scenario) -> Equilibrium:
+        key = (res_u_ohm, quadrant)
+        if key not in self._equilibria:
+            self._equilibria[key] = named_equilibrium(name, res_u_ohm, quadrant, scenario.tether)
+        return self._equilibria[key]
+
+    def _check(self, changes: dict[str, Any], values: dict[str, Any]) -> str | None:
+        """Build the scenario, the target and a law from ``values``; the core's error is the reason."""
+        try:
+            scenario = scenario_from_values(values, SCENARIO_FIELDS)
+            if self._model is None:
+                self._model = TetherModel(scenario.tether)
+                start = self._equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
+                                          scenario)
+            else:
+                start = self._law.start
+            target = self._equilibrium("to_res_u_ohm", scenario.to_res_u_ohm, scenario.target_quadrant,
+                                       scenario)
+            build_controller(scenario, self._model, start, target, 0.0)
+        except ParameterError as error:
+            return str(error)
+        self._candidate = (scenario, target)
+        return None
+
+    def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
+        scenario, target = self._candidate
+        # rclpy's set_parameters applies a list one parameter at a time: a retarget pending from
+        # an earlier parameter of the same update must survive the later ones.
+        new_maneuver = (self._force_new_maneuver or any(name in changes for name in RETARGET_PARAMETERS)
+                        or (self._pending is not None and self._pending[2]))
+        self._pending = (scenario, target, new_maneuver)
+        self._steps.max_jump = values["max_step_jump"]
+        self.diagnostics.period_s = values["diagnostics_period_s"]
+        if new_maneuver and self._goal is not None:
+            self._end_goal(False, "superseded by a parameter change")
+
+    def _install(self, time_s: float) -> None:
+        scenario, target, new_maneuver = self._pending
+        self._pending = None
+        law = self._law
+        start, start_time = (law.target, time_s) if new_maneuver else (law.start, law.start_time_s)
+        self._law = _Law(scenario, start, target, start_time,
+                         build_controller(scenario, self._model, start, target, start_time))
+        if new_maneuver:
+            self._failure = None
+            self._divergence_m = None
+        self._report_law()
+        self.get_logger().info(f"{scenario.controller} law from t = {start_time:g} s: target "
+                               f"{scenario.to_res_u_ohm:g} ohm ({target.x_m:.1f}, {target.y_m:.1f}) m")
+
+    def _report_law(self) -> None:
+        law = self._law
+        self.diagnostics.set(controller=law.scenario.controller, target_x_m=law.target.x_m,
+                             target_y_m=law.target.y_m, maneuver_start_s=law.start_time_s)
+
+    def _valid_state(self, msg: TetherState) -> str | None:
+        reason = bad_fields(msg, _STATE_FLOATS, _STATE_NON_NEGATIVE)
+        if reason is None and max(abs(msg.x_m), abs(msg.y_m)) > POSITION_LIMIT_M:
+            reason = f"position ({msg.x_m!r}, {msg.y_m!r}) m is beyond {POSITION_LIMIT_M:g} m"
+        if reason is None and msg.status not in _STATUSES:
+            reason = f"status {msg.status} is not a STATUS_* value"
+        period = self._law.scenario.control_period_s
+        if reason is None and not stamp_matches(msg.header.stamp, msg.step * period):
+            reason = f"stamp does not match step {msg.step}"
+        return reason
+
+    def _on_state(self, msg: TetherState) -> None:
+        reason = self._valid_state(msg)
+        if reason is not None:
+            self.reject("rejected_states", reason)
+            return
+        verdict = self._steps.check(msg.step)
+        if verdict in ("stale", "jump"):
+            self.reject(f"{verdict}_states", f"step {msg.step} after {self._steps.last}")
+            return
+        time_s = msg.step * self._law.scenario.control_period_s
+        if self._pending is not None:
+            self._install(time_s)
+        if self._failure is not None:
+            self.diagnostics.count("states_ignored_after_failure")
+            return
+        state = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
+        target = self._law.target
+        distance = math.hypot(msg.x_m - target.x_m, msg.y_m - target.y_m)
+        if self._divergence_m is None:
+            self._divergence_m = self._law.scenario.divergence_error_m + distance
+        if distance > self._divergence_m:
+            self._fail(f"diverged: A is more than {self._divergence_m:.0f} m from the "
+                       f"target equilibrium at t = {time_s:g} s")
+            return
+        try:
+            out = self._law.controller.command(time_s, state)
+        except TetherModelError as error:
+            self._fail(f"controller at t = {time_s:g} s: {error}")
+            return
+        if not math.isfinite(out.res_u_ohm):
+            self._fail(f"controller at t = {time_s:g} s: the law returned Res_u = {out.res_u_ohm!r}")
+            return
+        if out.res_u_ohm < 0.0:
+            self.diagnostics.count("infeasible_commands")
+        if out.res_u_ohm < self._law_min_ohm:
+            self._law_min_ohm = out.res_u_ohm
+            self.diagnostics.set(res_u_law_min_ohm=out.res_u_ohm)
+        if not out.authority:
+            self.diagnostics.count("authority_lost")
+        command = ResistanceCommand(res_u_ohm=max(out.res_u_ohm, 0.0), mode=int(out.mode),
+                                    x_ref_m=out.x_ref_m, x_ref_dot_m_s=out.x_ref_dot_m_s, step=msg.step)
+        command.header = msg.header
+        self._command_pub.publish(command)
+        switch = getattr(self._law.controller, "switch_time_s", None)
+        self.diagnostics.set(last_step=msg.step, hybrid_switch_time_s=switch)
+        if self._goal is not None:
+            self._track_goal(time_s, msg, out.x_ref_m)
+
+    def _fail(self, message: str) -> None:
+        self._failure = message
+        self.get_logger().error(message)
+        self.diagnostics.status(DiagnosticStatus.ERROR, message)
+        if self._goal is not None:
+            self._end_goal(False, message)
+
+    def _on_goal(self, goal: Maneuver.Goal) -> GoalResponse:
+        reason = None
+        if goal.controller not in ("", *CONTROLLERS):
+            reason = f"controller {goal.controller!r} must be empty or one of {', '.join(CONTROLLERS)}"
+        elif goal.quadrant not in (0, 3, 4):
+            reason = f"quadrant {goal.quadrant} must be 0 (unchanged), 3 or 4"
+        elif not (math.isfinite(goal.target_res_u_ohm) and 0.0 <= goal.target_res_u_ohm <= 1.0e5):
+            reason = f"target_res_u_ohm = {goal.target_res_u_ohm!r} must be in [0, 1e5] ohm"
+        elif not (math.isfinite(goal.maneuver_time_s) and 1.0e-3 <= goal.maneuver_time_s <= 1.0e9):
+            reason = f"maneuver_time_s = {goal.maneuver_time_s!r} must be in [0.001, 1e9] s"
+        if reason is not None:
+            self.get_logger().warning(f"Maneuver goal rejected: {reason}")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _on_cancel(self, _goal_handle: ServerGoalHandle) -> CancelResponse:
+        return CancelResponse.ACCEPT
+
+    async def _execute(self, goal_handle: ServerGoalHandle) -> Maneuver.Result:
+        goal = goal_handle.request
+        if self._goal is not None:
+            self._end_goal(False, "preempted by a new goal")
+        changes = [Parameter("to_res_u_ohm", value=float(goal.target_res_u_ohm)),
+                   Parameter("maneuver_time_s", value=float(goal.maneuver_time_s))]
+        if goal.quadrant:
+            changes.append(Parameter("to_quadrant", value=int(goal.quadrant)))
+        if goal.controller:
+            changes.append(Parameter("controller", value=goal.controller))
+        self._force_new_maneuver = True
+        result = self.set_parameters_atomically(changes)
+        self._force_new_maneuver = False
+        if not result.successful:
+            goal_handle.abort()
+            return Maneuver.Result(success=False, message=result.reason)
+        self._goal = _Goal(goal_handle, Future())
+        return await self._goal.done
+
+    def _track_goal(self, time_s: float, msg: TetherState, x_ref_m: float) -> None:
+        goal = self._goal
+        if goal.handle.is_cancel_requested:
+            self._end_goal(None, "canceled; the law keeps the new target")
+            return
+        law = self._law
+        if goal.start_time_s is None:
+            goal.start_time_s = law.start_time_s
+        goal.states += 1
+        goal.y_values.append(msg.y_m)
+        maneuver = law.scenario.maneuver_time_s
+        if goal.states % self.params.values["feedback_every_steps"] == 0:
+            goal.handle.publish_feedback(Maneuver.Feedback(
+                progress=min(1.0, (time_s - goal.start_time_s) / maneuver), x_error_m=msg.x_m - x_ref_m,
+                y_error_m=msg.y_m - law.target.y_m, sim_time_s=time_s - goal.start_time_s))
+        if time_s >= goal.start_time_s + maneuver + self.params.values["goal_settle_time_s"]:
+            dx, dy = msg.x_m - law.target.x_m, msg.y_m - law.target.y_m
+            success = (abs(dx) <= law.scenario.convergence_x_tolerance_m
+                       and abs(dy) <= law.scenario.convergence_y_bound_m)
+            self._end_goal(success, f"{'reached' if success else 'missed'} the target at t = "
+                           f"{time_s:g} s: error ({dx:.3f}, {dy:.3f}) m", abs(dx))
+
+    def _end_goal(self, success: bool | None, message: str, final_error_m: float = math.nan) -> None:
+        """Finish the active goal: succeeded (True), aborted (False) or canceled (None)."""
+        goal, self._goal = self._goal, None
+        y = goal.y_values
+        result = Maneuver.Result(success=bool(success), final_error_m=final_error_m,
+                                 y_peak_to_peak_m=(max(y) - min(y)) if y else 0.0, message=message)
+        if success is None:
+            goal.handle.canceled()
+        elif success:
+            goal.handle.succeed()
+        else:
+            goal.handle.abort()
+        self.get_logger().info(f"Maneuver goal ended: {message}")
+        goal.done.set_result(result)
+
+    def tick(self) -> None:
+        super().tick()
+        if self._goal is not None and self._goal.handle.is_cancel_requested:
+            self._end_goal(None, "canceled; the law keeps the new target")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(ControllerNode, NODE_NAME, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,329 @@
+"""ROS parameters of the three nodes: specs, descriptors, validation, and the scenario mapping.
+
+Every tunable of a node is a :class:`ParamSpec`. Its default comes from the node's YAML file
+in the package's ``config/`` (standard ``node_name: ros__parameters:`` layout); nested keys
+become dotted names (``tether.orbit_radius_m``). A parameter that is also a
+:class:`~edt_tether.scenario.Scenario` field has the field's name, so a scenario maps onto
+node parameters by name (:func:`node_values_from_scenario`) and back
+(:func:`scenario_from_values`); the core then validates the combination.
+
+Validation happens in three layers, at start-up and on ``set_parameters`` alike:
+
+1. rclpy applies the descriptor: type, ``read_only``, integer / floating-point range;
+2. :meth:`ParamSpec.check`: string choices, array length, finite array elements;
+3. the node's own check, which builds the core objects (``Scenario``, ``TetherParameters``,
+   ``PotentiometerConfig``, equilibria, gains) and reports their :class:`ParameterError`.
+
+A rejected update returns ``SetParametersResult(successful=False, reason=...)`` naming the
+parameter and what is allowed; a rejected start-up value raises :class:`ConfigError`, which
+``main()`` turns into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+import yaml
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from edt_tether.model.parameters import _RANGES as TETHER_RANGES
+
+_TYPES = {
+    float: ParameterType.PARAMETER_DOUBLE,
+    int: ParameterType.PARAMETER_INTEGER,
+    bool: ParameterType.PARAMETER_BOOL,
+    str: ParameterType.PARAMETER_STRING,
+    list: ParameterType.PARAMETER_DOUBLE_ARRAY,
+}
+
+
+class ConfigError(Exception):
+    """A node cannot start with its parameters; the message is the one line to print."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One ROS parameter: type, meaning, allowed values.
+
+    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list`` (a double array of
+    ``length`` elements, each in [low, high]). ``low``/``high`` are inclusive bounds.
+    """
+
+    name: str
+    kind: type
+    description: str
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    length: int | None = None
+    read_only: bool = False
+
+    def allowed(self) -> str:
+        """What values are allowed, as a phrase (also the descriptor's constraints)."""
+        unit = f" {self.unit}" if self.unit else ""
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind is list:
+            return f"{self.length} numbers, each in [{self.low:g}, {self.high:g}]{unit}"
+        if self.low is not None:
+            return f"[{self.low:g}, {self.high:g}]{unit}"
+        return "true or false" if self.kind is bool else "any value"
+
+    def descriptor(self) -> ParameterDescriptor:
+        descriptor = ParameterDescriptor(
+            name=self.name, type=_TYPES[self.kind], read_only=self.read_only,
+            description=self.description + (f" [{self.unit}]" if self.unit else ""),
+            additional_constraints=self.allowed())
+        if self.kind is float and self.low is not None:
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)]
+        elif self.kind is int and self.low is not None:
+            descriptor.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high),
+                                                     step=1)]
+        return descriptor
+
+    def check(self, value: Any) -> str | None:
+        """The reason ``value`` is not allowed (what rclpy's descriptor does not check), or None."""
+        if self.choices and value not in self.choices:
+            return f"{self.name} = {value!r} must be {self.allowed()}"
+        if self.kind is list:
+            values = list(value)
+            ok = len(values) == self.length and all(
+                math.isfinite(v) and self.low <= v <= self.high for v in values)
+            if not ok:
+                return f"{self.name} = {values!r} must be {self.allowed()}"
+        return None
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` (from a scenario) as the ROS parameter type: int -> float, None -> 0, tuple -> list."""
+        if self.kind is list:
+            return [float(v) for v in value]
+        if self.kind is float:
+            return float(value)
+        if self.kind is int:
+            return 0 if value is None else int(value)
+        return value
+
+
+_TETHER_TEXT = {
+    "orbit_radius_m": ("radius R0 of B's circular equatorial orbit", "m"),
+    "tether_length_m": ("unstretched tether length L", "m"),
+    "tether_radius_m": ("radius of the tether's circular cross section", "m"),
+    "youngs_modulus_pa": ("Young's modulus E of the tether, Eq. (2)", "Pa"),
+    "resistivity_ohm_m": ("resistivity of the conductor", "ohm m"),
+    "yield_strength_pa": ("stress at which the tether yields (the model's tension limit)", "Pa"),
+    "subsatellite_mass_kg": ("mass m_A of subsatellite A", "kg"),
+    "gm_m3_s2": ("Earth's gravitational parameter GM", "m^3/s^2"),
+    "field_surface_tesla": ("dipole field on the magnetic equator at the reference radius", "T"),
+    "field_reference_radius_m": ("radius at which field_surface_tesla holds", "m"),
+    "min_current_a": ("below this |I| the model reports zero current (no authority)", "A"),
+}
+
+#: The tether's physical parameters, read-only: the model and equilibria are built from them.
+TETHER_SPECS: tuple[ParamSpec, ...] = tuple(
+    ParamSpec(f"tether.{name}", float, text, unit, low=TETHER_RANGES[name][0],
+              high=TETHER_RANGES[name][1], read_only=True)
+    for name, (text, unit) in _TETHER_TEXT.items()
+) + (ParamSpec("tether.include_quadratic_emf", bool,
+               "keep the (1/2) w |p_AB|^2 term of the EMF, Eq. (14)", read_only=True),)
+
+
+#: Every node's /diagnostics heartbeat interval.
+DIAGNOSTICS_SPEC = ParamSpec("diagnostics_period_s", float, "wall time between /diagnostics heartbeats "
+                             "(changes go out as soon as the node is idle, errors at once)", "s",
+                             0.05, 3600.0)
+
+
+def _flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in values.items():
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted names -> nested dicts (the YAML layout)."""
+    nested: dict[str, Any] = {}
+    for name, value in flat.items():
+        *parents, leaf = name.split(".")
+        level = nested
+        for parent in parents:
+            level = level.setdefault(parent, {})
+        level[leaf] = value
+    return nested
+
+
+def default_config_text(node_name: str) -> str:
+    """The text of ``config/<node>.yaml`` (package data) for ``node_name`` (``plant_node`` ...)."""
+    filename = node_name.removesuffix("_node") + ".yaml"
+    return resources.files("edt_tether").joinpath("config", filename).read_text(encoding="utf-8")
+
+
+def load_defaults(node_name: str) -> dict[str, Any]:
+    """The node's default parameters (dotted names) from its package YAML file."""
+    document = yaml.safe_load(default_config_text(node_name)) or {}
+    try:
+        return _flatten(document[node_name]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ConfigError(f"{node_name}: config file lacks '{node_name}: ros__parameters:'") from None
+
+
+def node_values_from_scenario(scenario_dict: Mapping[str, Any], specs: Iterable[ParamSpec]) -> dict[str, Any]:
+    """Parameter values (dotted names, ROS types) of the specs that are scenario fields."""
+    flat = _flatten(scenario_dict)
+    return {spec.name: spec.coerce(flat[spec.name]) for spec in specs if spec.name in flat}
+
+
+def named_equilibrium(name: str, res_u_ohm: float, quadrant: int, tether: Any):
+    """The equilibrium of ``res_u_ohm`` in ``quadrant``; a failure names the parameter ``name``.
+
+    Raises
+    ------
+    ParameterError
+        ``"<name> = <value> ohm has no relative equilibrium in quadrant <q>"`` (the words of
+        :func:`edt_tether.scenario.build`).
+    """
+    from edt_tether.model.equilibria import equilibrium_in_quadrant
+    from edt_tether.model.errors import ParameterError
+
+    try:
+        return equilibrium_in_quadrant(res_u_ohm, quadrant, tether)
+    except ParameterError:
+        raise ParameterError(f"{name} = {res_u_ohm:g} ohm has no relative equilibrium in quadrant "
+                             f"{quadrant}") from None
+
+
+def scenario_from_values(values: Mapping[str, Any], scenario_fields: Iterable[str]):
+    """The :class:`Scenario` whose fields ``scenario_fields`` come from parameter ``values``.
+
+    Raises
+    ------
+    ParameterError
+        From the core, naming the field, if the combination is not valid.
+    """
+    from edt_tether.scenario import Scenario
+
+    nested = nest(values)
+    chosen = {name: nested[name] for name in scenario_fields if name in nested}
+    if chosen.get("to_quadrant") == 0:
+        chosen["to_quadrant"] = None
+    return Scenario.from_dict(chosen)
+
+
+class NodeParameters:
+    """Declares a node's specs with descriptors and YAML defaults, and guards updates.
+
+    ``check(changes, values)`` is the node's own validation: it gets the changed values and
+    the complete set after the change (dotted names) and returns a reason or None.
+    ``apply(changes, values)`` runs once an update has been accepted.
+    """
+
+    def __init__(self, node: Node, specs: Sequence[ParamSpec],
+                 check: Callable[[dict[str, Any], dict[str, Any]], str | None],
+                 apply: Callable[[dict[str, Any], dict[str, Any]], None]) -> None:
+        self._node = node
+        self._specs = {spec.name: spec for spec in specs}
+        self._check = check
+        self._apply = apply
+        self._pending: tuple[dict[str, Any], dict[str, Any]] | None = None
+        self.values = self._declare(node.get_name(), specs)
+        reason = self._validate(self.values, self.values)
+        if reason is not None:
+            raise ConfigError(f"{node.get_name()}: invalid parameters at start-up: {reason}")
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._on_post_set)
+
+    def _declare(self, node_name: str, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+        defaults = load_defaults(node_name)
+        values: dict[str, Any] = {}
+        for spec in specs:
+            if spec.name not in defaults:
+                raise ConfigError(f"{node_name}: config/{node_name.removesuffix('_node')}.yaml has no "
+                                  f"default for '{spec.name}'")
+            try:
+                value = self._node.declare_parameter(spec.name, spec.coerce(defaults[spec.name]),
+                                                     spec.descriptor()).value
+            except (InvalidParameterValueException, InvalidParameterTypeException) as error:
+                raise ConfigError(f"{node_name}: invalid parameter at start-up: "
+                                  f"{_reason(error, spec)}") from None
+            values[spec.name] = list(value) if spec.kind is list else value
+        return values
+
+    def _validate(self, changes: dict[str, Any], values: dict[str, Any]) -> str | None:
+        for name, value in changes.items():
+            spec = self._specs.get(name)
+            reason = spec.check(value) if spec is not None else None
+            if reason is not None:
+                return reason
+        try:
+            reason = self._check(changes, values)
+        except Exception as error:  # noqa: BLE001 - a validator bug must reject, not kill the node
+            return f"{type(error).__name__}: {error}"
+        return None if reason is None else self._parameter_named(reason)
+
+    def _parameter_named(self, reason: str) -> str:
+        """The core names a nested field by its leaf (``max_ohm = ...``): use the parameter's name."""
+        leaf = reason.split(" ", 1)[0]
+        names = [name for name in self._specs if name.endswith("." + leaf)]
+        return names[0] + reason[len(leaf):] if len(names) == 1 else reason
+
+    def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
+        changes = {p.name: (list(p.value) if isinstance(p.value, Sequence) and not isinstance(p.value, str)
+                            else p.value)
+                   for p in parameters if p.name in self._specs}
+        if not changes:
+            return SetParametersResult(successful=True)
+        values = {**self.values, **changes}
+        reason = self._validate(changes, values)
+        if reason is not None:
+            self._node.get_logger().warning(f"rejected parameter update: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        self._pending = (changes, values)
+        return SetParametersResult(successful=True)
+
+    def _on_post_set(self, parameters: list[Parameter]) -> None:
+        if self._pending is None:
+            return
+        changes, values = self._pending
+        self._pending = None
+        self.values = values
+        self._apply(changes, values)
+
+
+def _reason(error: Exception, spec: ParamSpec) -> str:
+    """rclpy's descriptor refusal as ``"<name> = <value> must be <allowed>"``."""
+    text = str(error)
+    value = re.search(r"value \((.*)\) for parameter|to '(.*)' of type", text)
+    shown = next((group for group in value.groups() if group is not None), "?") if value else "?"
+    kind = "" if isinstance(error, InvalidParameterValueException) else f" of type {spec.kind.__name__}"
+    return f"{spec.name} = {shown} must be {spec.allowed()}{kind}"
+
+
+def parameters_markdown(node_name: str, specs: Iterable[ParamSpec]) -> str:
+    """The Markdown table of a node's parameters (docs/ros.md): name, default, allowed, meaning."""
+    defaults = load_defaults(node_name)
+    rows = ["| parameter | default | allowed | meaning |", "|---|---|---|---|"]
+    for spec in specs:
+        default = defaults[spec.name]
+        shown = "true" if default is True else "false" if default is False else repr(default)
+        meaning = (spec.description + (" (read-only)" if spec.read_only else "")).replace("|", "\\|")
+        rows.append(f"| `{spec.name}` | `{shown}` | {spec.allowed()} | {meaning} |")
+    return "\n".join(rows)

@@ -1,0 +1,307 @@
+"""plant_node: the tether model integrated in sim time; publishes /edt/tether_state and /clock.
+
+The plant integrates with the resistance the actuator reports on /edt/actuator_state (the
+applied Res_u, not the command) plus the tether's own Res_i, held over each control period
+(zero-order hold, :class:`~edt_tether.model.plant.TetherPlant`).
+
+Lockstep (``mode: lockstep``), the sequence of :func:`edt_tether.simulation.simulate`:
+
+1. publish /clock = t_k and TetherState step k (stamp t_k = k * control_period_s);
+2. the controller answers with ResistanceCommand step k, the actuator with ActuatorState
+   step k (its ``update(command, period)``);
+3. on ActuatorState step k, advance one period with its ``res_u_applied_ohm`` + Res_i and
+   go to 1 with k + 1. After step N = round(duration_s / control_period_s) and its actuator
+   state, the plant stops stepping (it keeps serving parameters).
+
+Realtime (``mode: realtime``): once the actuator state of step 0 has come back (the loop is
+closed), the plant publishes state k at wall time start + t_k / real_time_factor and
+integrates each period with the newest applied value it has (counted as late when that is
+not the one for the current step).
+
+Either mode starts ``start_delay_s`` (wall time) after every loop endpoint is matched:
+subscribers of the state (the controller and ``observer_count`` more), a publisher of the
+actuator state, and publisher and subscribers (actuator and observers) of the command. The
+plant sees the command topic only in the ROS graph, not the match of the controller's writer
+with the actuator's reader; the delay lets that link complete, so that realtime mode does not
+start into a half-connected loop (lockstep would not lose a sample anyway: transient-local).
+
+A model failure (straight tether, zero current, ...) stops the stepping and is reported on
+/diagnostics with the words simulate() uses.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from edt_interfaces.msg import ActuatorState, TetherState
+from rosgraph_msgs.msg import Clock
+
+from edt_tether.model.dynamics import TetherModel
+from edt_tether.model.errors import ParameterError, TetherModelError
+from edt_tether.model.plant import TetherPlant
+from edt_tether.nodes.common import (
+    ACTUATOR_STATE_TOPIC,
+    CLOCK_QOS,
+    CLOCK_TOPIC,
+    LOOP_PUB_QOS,
+    LOOP_SUB_QOS,
+    RESISTANCE_COMMAND_TOPIC,
+    TETHER_STATE_TOPIC,
+    EdtNode,
+    bad_fields,
+    run_node,
+    stamp_matches,
+    to_stamp,
+)
+from edt_tether.nodes.params import (
+    DIAGNOSTICS_SPEC,
+    TETHER_SPECS,
+    ConfigError,
+    NodeParameters,
+    ParamSpec,
+    named_equilibrium,
+    scenario_from_values,
+)
+from edt_tether.scenario import initial_state
+
+NODE_NAME = "plant_node"
+#: Scenario fields that are plant parameters.
+SCENARIO_FIELDS = ("from_res_u_ohm", "quadrant", "initial_offset_m", "control_period_s", "substep_s",
+                   "duration_s", "tether")
+MODES = ("lockstep", "realtime")
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("mode", str, "lockstep: advance one period per actuator state of the current step; "
+              "realtime: free-running at real_time_factor", choices=MODES, read_only=True),
+    ParamSpec("real_time_factor", float, "realtime mode: sim seconds per wall-clock second",
+              low=1.0e-3, high=1.0e6),
+    ParamSpec("duration_s", float, "sim time of the run: the plant publishes the state at this "
+              "time and stops stepping", "s", 1.0e-3, 1.0e9, read_only=True),
+    ParamSpec("control_period_s", float, "sim time between published states (the zero-order hold)",
+              "s", 1.0e-3, 1.0e5, read_only=True),
+    ParamSpec("substep_s", float, "RK4 substep inside a control period", "s", 1.0e-3, 1.0e5,
+              read_only=True),
+    ParamSpec("from_res_u_ohm", float, "Res_u of the initial equilibrium", "ohm", 0.0, 1.0e5,
+              read_only=True),
+    ParamSpec("quadrant", int, "quadrant (3 or 4) of the initial equilibrium", low=3, high=4,
+              read_only=True),
+    ParamSpec("initial_offset_m", list, "offset (dx, dy) of A from the initial equilibrium", "m",
+              -1.0e6, 1.0e6, length=2, read_only=True),
+    ParamSpec("observer_count", int, "subscribers besides the loop's own (recorders, the "
+              "launcher) to wait for on every loop topic before stepping", low=0, high=64,
+              read_only=True),
+    ParamSpec("start_delay_s", float, "wall time between the plant seeing every loop endpoint and "
+              "its first step: the links between the other nodes finish matching meanwhile", "s",
+              0.0, 60.0),
+    ParamSpec("clock_max_rate_hz", float, "most /clock messages per wall-clock second (0: one per "
+              "state); the first and last states always publish it", "Hz", 0.0, 1.0e6),
+    ParamSpec("near_straight_tension_ratio", float, "status NEAR_STRAIGHT above this fraction of "
+              "the tether's yield load", low=0.0, high=1.0),
+    ParamSpec("near_zero_current_a", float, "status NEAR_ZERO_CURRENT below this |I|", "A", 0.0, 1.0e3),
+    DIAGNOSTICS_SPEC,
+) + TETHER_SPECS
+
+
+class PlantNode(EdtNode):
+    """Wraps :class:`TetherPlant`; see the module docstring for the protocol."""
+
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME)
+        self.params = NodeParameters(self, SPECS, self._check, self._apply)
+        values = self.params.values
+        try:
+            scenario = scenario_from_values(values, SCENARIO_FIELDS)
+            model = TetherModel(scenario.tether)
+            start = named_equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
+                                      scenario.tether)
+        except ParameterError as error:
+            raise ConfigError(f"{NODE_NAME}: invalid parameters at start-up: {error}") from None
+        self._plant = TetherPlant(model, initial_state(scenario, start), scenario.substep_s)
+        # A second model for the published quantities, so that the integrating model's arc
+        # warm start sees exactly the calls simulate() makes.
+        self._probe = TetherModel(scenario.tether)
+        self._max_tension_n = scenario.tether.max_tension_n
+        self._res_i = model.inherent_resistance_ohm
+        self._period = scenario.control_period_s
+        self._final_step = int(round(scenario.duration_s / scenario.control_period_s))
+        self._lockstep = values["mode"] == "lockstep"
+        self._step = 0
+        self._applied_ohm = start.res_u_ohm
+        self._applied_step = -1
+        self._phase = "waiting"
+        self._started_wall = 0.0
+        self._anchor = (0.0, 0)
+        self._last_clock_wall = -math.inf
+        self._matched_wall = 0.0
+        self.diagnostics.period_s = values["diagnostics_period_s"]
+
+        self._state_pub = self.create_publisher(TetherState, TETHER_STATE_TOPIC, LOOP_PUB_QOS)
+        self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self._actuator_sub = self.create_subscription(
+            ActuatorState, ACTUATOR_STATE_TOPIC, self.guard(self._on_actuator_state), LOOP_SUB_QOS)
+        self.diagnostics.set(phase=self._phase, step=0, final_step=self._final_step, mode=values["mode"])
+        self.get_logger().info(
+            f"{values['mode']} plant ready: start ({start.x_m:.1f}, {start.y_m:.1f}) m, "
+            f"{self._final_step} periods of {self._period:g} s; waiting for the loop to match")
+
+    @staticmethod
+    def _check(changes: dict[str, Any], values: dict[str, Any]) -> str | None:
+        try:
+            scenario_from_values(values, SCENARIO_FIELDS)
+        except ParameterError as error:
+            return str(error)
+        return None
+
+    def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
+        if "real_time_factor" in changes:
+            self._anchor = (time.monotonic(), self._step)
+        self.diagnostics.period_s = values["diagnostics_period_s"]
+
+    def _matched(self) -> bool:
+        extra = self.params.values["observer_count"]
+        return (self._state_pub.get_subscription_count() >= 1 + extra
+                and self._actuator_sub.get_publisher_count() >= 1
+                and self.count_publishers(RESISTANCE_COMMAND_TOPIC) >= 1
+                and self.count_subscribers(RESISTANCE_COMMAND_TOPIC) >= 1 + extra
+                and self.count_subscribers(ACTUATOR_STATE_TOPIC) >= 1 + extra)
+
+    def _publish_state(self) -> None:
+        time_s = self._step * self._period
+        x, x_dot, y, y_dot = self._plant.state
+        msg = TetherState(x_m=x, y_m=y, x_dot_m_s=x_dot, y_dot_m_s=y_dot, step=self._step,
+                          res_u_ohm=self._applied_ohm, res_total_ohm=self._applied_ohm + self._res_i)
+        msg.header.stamp = to_stamp(time_s)
+        msg.header.frame_id = "orbital"
+        try:
+            ev = self._probe.evaluate(x, y, x_dot, y_dot, msg.res_total_ohm)
+        except TetherModelError as error:
+            msg.status, msg.status_message = TetherState.STATUS_FAULT, f"{type(error).__name__}: {error}"
+        else:
+            msg.tension_n, msg.current_a, msg.emf_v = ev.tension_n, ev.current_a, ev.emf_v
+            msg.alpha_rad, msg.radius_of_curvature_m = ev.alpha_rad, ev.radius_m
+            if ev.tension_n > self.params.values["near_straight_tension_ratio"] * self._max_tension_n:
+                msg.status, msg.status_message = TetherState.STATUS_NEAR_STRAIGHT, "tension near yield"
+            elif abs(ev.current_a) < self.params.values["near_zero_current_a"]:
+                msg.status, msg.status_message = TetherState.STATUS_NEAR_ZERO_CURRENT, "current near zero"
+        self._publish_clock(msg.header.stamp)
+        self._state_pub.publish(msg)
+
+    def _publish_clock(self, stamp: Any) -> None:
+        """/clock at most ``clock_max_rate_hz``: each one costs every use_sim_time node a callback,
+        and the loop itself runs on the step indices, not on /clock."""
+        rate_hz = self.params.values["clock_max_rate_hz"]
+        now = time.monotonic()
+        if (rate_hz == 0.0 or self._step in (0, self._final_step)
+                or now - self._last_clock_wall >= 1.0 / rate_hz):
+            self._clock_pub.publish(Clock(clock=stamp))
+            self._last_clock_wall = now
+
+    def _on_actuator_state(self, msg: ActuatorState) -> None:
+        reason = bad_fields(msg, ("res_u_commanded_ohm", "res_u_applied_ohm"),
+                            non_negative=("res_u_commanded_ohm", "res_u_applied_ohm"))
+        if reason is None and not stamp_matches(msg.header.stamp, msg.step * self._period):
+            reason = f"stamp does not match step {msg.step}"
+        if reason is not None:
+            self.reject("rejected_actuator_states", reason)
+            return
+        if self._phase == "priming" and msg.step == 0:
+            self._applied_ohm = msg.res_u_applied_ohm
+            self._applied_step = 0
+            self._phase = "running"
+            self._anchor = (time.monotonic(), 0)
+            self.get_logger().info("loop closed: free-running")
+            return
+        if self._phase == "finished" and self._applied_step < msg.step <= self._step:
+            # realtime: the answer to the last state arrives after the plant has finished
+            self._applied_ohm = msg.res_u_applied_ohm
+            self._applied_step = msg.step
+            return
+        if self._phase != "running" or msg.step <= self._applied_step:
+            self.reject("stale_actuator_states", f"step {msg.step} is not newer than "
+                        f"{self._applied_step} (phase {self._phase})")
+            return
+        if msg.step > self._step:
+            self.reject("rejected_actuator_states", f"step {msg.step} is ahead of the plant's {self._step}")
+            return
+        self._applied_ohm = msg.res_u_applied_ohm
+        self._applied_step = msg.step
+        if self._lockstep:
+            if self._step == self._final_step:
+                self._finish()
+            else:
+                self._advance()
+
+    def _advance(self) -> None:
+        time_s = self._step * self._period
+        if self._applied_step != self._step:
+            self.diagnostics.count("late_steps")
+        try:
+            self._plant.advance(self._applied_ohm + self._res_i, self._period)
+        except TetherModelError as error:
+            self._fail(f"plant at t = {time_s:g} s: {type(error).__name__}: {error}")
+            return
+        self._step += 1
+        self._publish_state()
+        if not self._lockstep and self._step == self._final_step:
+            self._finish()
+
+    def _start(self) -> None:
+        # Realtime primes the loop: its clock starts once step 0 has gone round, so that a
+        # link still matching cannot cost the first steps (a late reader keeps only its newest 10).
+        self._phase = "running" if self._lockstep else "priming"
+        self._started_wall = time.monotonic()
+        self._anchor = (self._started_wall, 0)
+        self.get_logger().info("loop matched: stepping" if self._lockstep else
+                               "loop matched: waiting for step 0 to go round the loop")
+        self._publish_state()
+
+    def _finish(self) -> None:
+        self._phase = "finished"
+        wall = time.monotonic() - self._started_wall
+        self.diagnostics.set(wall_time_s=wall, steps_per_s=self._step / wall if wall > 0.0 else math.inf)
+        self.get_logger().info(f"finished: {self._step} steps to t = {self._step * self._period:g} s "
+                               f"in {wall:.3f} s wall ({self._step / max(wall, 1e-9):.0f} steps/s)")
+
+    def _fail(self, message: str) -> None:
+        self._phase = "failed"
+        self.get_logger().error(message)
+        self.diagnostics.status(DiagnosticStatus.ERROR, message)
+
+    def _deadline(self) -> float:
+        anchor_wall, anchor_step = self._anchor
+        return anchor_wall + (self._step + 1 - anchor_step) * self._period / self.params.values[
+            "real_time_factor"]
+
+    def spin_timeout_s(self) -> float:
+        if self._phase == "running" and not self._lockstep:
+            return min(0.05, max(0.0, self._deadline() - time.monotonic()))
+        return 0.05
+
+    def tick(self) -> None:
+        if self._phase == "waiting" and self._matched():
+            self._phase = "matched"
+            self._matched_wall = time.monotonic()
+        elif self._phase == "matched" and (
+                time.monotonic() - self._matched_wall >= self.params.values["start_delay_s"]):
+            self._start()
+        elif self._phase == "running" and not self._lockstep:
+            now = time.monotonic()
+            deadline = self._deadline()
+            if now >= deadline:
+                if now - deadline > self._period / self.params.values["real_time_factor"]:
+                    self.diagnostics.count("overruns")
+                self._advance()
+        self.diagnostics.set(phase=self._phase, step=self._step, applied_step=self._applied_step)
+        super().tick()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(PlantNode, NODE_NAME, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

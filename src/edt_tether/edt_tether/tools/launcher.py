@@ -1,0 +1,689 @@
+"""`edt launch`: the three nodes as separate processes, one scenario, one summary.
+
+Sequence of :func:`run_launch`:
+
+1. the scenario (a YAML file of :meth:`Scenario.from_dict` keys; default the paper's Fig. 8
+   maneuver) becomes one parameter file per node (:func:`node_parameters`,
+   :func:`write_params_files`), given to the node's console script as
+   ``--ros-args --params-file`` after the package's own defaults;
+2. ``plant_node``, ``controller_node`` and ``actuator_node`` start as OS processes
+   (:func:`start_nodes`), their output in ``<log_dir>/<node>.log``;
+3. an in-process observer node subscribes to the three loop topics and /diagnostics; the
+   plant waits for it (``observer_count: 1``) and for the other two nodes on every loop topic
+   before its first step, and the launcher waits until each of its subscriptions has a
+   publisher;
+4. every TetherState, ResistanceCommand and ActuatorState is collected until the actuator
+   state of the last step arrives (or a node reports an ERROR on /diagnostics: the run's
+   failure); the samples fill a :class:`~edt_tether.simulation.SimulationResult`, whose
+   ``summary()`` is the JSON of ``edt simulate --json``;
+5. every process is stopped (:func:`stop_nodes`: SIGINT, then SIGTERM, then SIGKILL), also on
+   Ctrl-C, on SIGTERM of the launcher, on a timeout and when a node dies early.
+
+With ``--record FILE.mcap`` the recorder of ``edt record`` runs on the observer's node too.
+
+Exit codes of ``edt launch``: 0 the run completed without a failure, 1 it completed with a
+failure (divergence, model limit: as ``edt simulate``), 2 bad arguments or scenario (or an
+unwritable ``--record`` file), 3 a node exited early (the message names it and its status),
+4 timeout, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from edt_tether.control.base import ControlMode, ControlOutput
+from edt_tether.model.errors import ParameterError
+from edt_tether.scenario import Scenario, ScenarioSetup, build
+from edt_tether.simulation import SimulationResult
+
+NODE_NAMES = ("plant_node", "controller_node", "actuator_node")
+MODES = ("lockstep", "realtime")
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+EXIT_USAGE = 2
+EXIT_NODE_DIED = 3
+EXIT_TIMEOUT = 4
+EXIT_INTERRUPTED = 130
+DEFAULT_REAL_TIME_FACTOR = 1000.0
+DEFAULT_TIMEOUT_S = 600.0
+#: Longest wait for the three processes to start and match (s): imports and equilibrium
+#: solves take 2-3 s per node alone, several times that on a loaded 2-core machine.
+STARTUP_TIMEOUT_S = 90.0
+#: After the last step (or a failure), how long to wait for the nodes' final /diagnostics (s).
+DIAGNOSTICS_GRACE_S = 2.0
+#: The run's messages are all in once none has arrived for this long after the last step (s).
+QUIET_S = 0.1
+#: Messages of a failed run still in flight when the ERROR arrives get this long (s).
+FAILURE_GRACE_S = 0.3
+
+_PR_SET_PDEATHSIG = 1
+try:
+    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):  # not Linux: children are only stopped by stop_nodes()
+    _PRCTL = None
+
+
+class LaunchError(Exception):
+    """The run could not complete; ``exit_code`` is what ``edt launch`` exits with."""
+
+    def __init__(self, message: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+@dataclass
+class NodeProcess:
+    """A node started by :func:`start_nodes`."""
+
+    name: str
+    popen: subprocess.Popen
+    log_path: Path
+
+    @property
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def log_tail(self, lines: int = 5) -> str:
+        """The last ``lines`` lines of the node's output (for error messages)."""
+        try:
+            text = self.log_path.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            return ""
+        return "\n".join(text.strip().splitlines()[-lines:])
+
+
+@dataclass
+class LaunchOutcome:
+    """What :func:`run_launch` returns for a run that completed (with or without failure)."""
+
+    summary: dict[str, Any]
+    result: SimulationResult
+    mode: str
+    steps_per_s: float
+    node_exit_codes: dict[str, int | None]
+    log_dir: Path
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_OK if self.summary["ok"] else EXIT_RUN_FAILED
+
+
+def load_scenario(path: str | os.PathLike | None) -> Scenario:
+    """The scenario in a YAML file of :meth:`Scenario.from_dict` keys (None: the default).
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the key, if the file is unreadable or a value is invalid.
+    """
+    if path is None:
+        return Scenario()
+    try:
+        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as error:
+        raise ParameterError(f"scenario file {path}: {error}") from None
+    if document is None:
+        document = {}
+    if not isinstance(document, dict):
+        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    try:
+        return Scenario.from_dict(document)
+    except (ParameterError, TypeError, ValueError) as error:
+        raise ParameterError(f"scenario file {path}: {error}") from None
+
+
+def node_parameters(scenario: Scenario, mode: str = "lockstep",
+                    real_time_factor: float = DEFAULT_REAL_TIME_FACTOR,
+                    observer_count: int = 1) -> dict[str, dict[str, Any]]:
+    """Parameter values (dotted names) of each node for ``scenario``.
+
+    Every node parameter that is a scenario field gets the scenario's value; the plant also
+    gets ``mode``, ``real_time_factor`` and ``observer_count`` (the launcher's observer
+    counts as one).
+    """
+    from edt_tether.nodes import actuator_node, controller_node, plant_node
+    from edt_tether.nodes.params import node_values_from_scenario
+
+    if mode not in MODES:
+        raise ParameterError(f"mode = {mode!r} must be one of {', '.join(MODES)}")
+    values = scenario.to_dict()
+    parameters = {module.NODE_NAME: node_values_from_scenario(values, module.SPECS)
+                  for module in (plant_node, controller_node, actuator_node)}
+    parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor),
+                                    observer_count=int(observer_count))
+    return parameters
+
+
+def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: str | os.PathLike
+                       ) -> dict[str, Path]:
+    """One ``<node>.params.yaml`` per node (standard ``node: ros__parameters:`` layout)."""
+    from edt_tether.nodes.params import nest
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for node_name, values in parameters.items():
+        path = directory / f"{node_name}.params.yaml"
+        path.write_text(yaml.safe_dump({node_name: {"ros__parameters": nest(values)}}, sort_keys=False),
+                        encoding="utf-8")
+        paths[node_name] = path
+    return paths
+
+
+def ros_environment(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
+                    base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The environment of the nodes: ``base`` (default ``os.environ``) with the run's settings.
+
+    ``ROS_DOMAIN_ID`` is ``domain_id`` if given, else the environment's own; discovery stays on
+    localhost unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is already set; ``ROS_LOG_DIR`` is
+    ``log_dir`` if given.
+    """
+    env = dict(os.environ if base is None else base)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if log_dir is not None:
+        env["ROS_LOG_DIR"] = str(log_dir)
+    return env
+
+
+def node_command(node_name: str, params_file: str | os.PathLike | None = None,
+                 extra_args: Sequence[str] = ()) -> list[str]:
+    """The command line of a node: the venv's console script, else ``python -m``."""
+    script = Path(sys.executable).parent / node_name
+    command = [str(script)] if script.exists() else [sys.executable, "-m", f"edt_tether.nodes.{node_name}"]
+    ros_args = ["--params-file", str(params_file)] if params_file is not None else []
+    ros_args += list(extra_args)
+    return command + (["--ros-args", *ros_args] if ros_args else [])
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launcher dies, even by SIGKILL (Linux)."""
+    if _PRCTL is not None:
+        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def start_node(node_name: str, params_file: str | os.PathLike | None, env: Mapping[str, str],
+               log_dir: str | os.PathLike, extra_args: Sequence[str] = ()) -> NodeProcess:
+    """Start one node; its stdout and stderr go to ``<log_dir>/<node>.log``."""
+    log_path = Path(log_dir) / f"{node_name}.log"
+    with open(log_path, "wb") as log:
+        popen = subprocess.Popen(node_command(node_name, params_file, extra_args), env=dict(env),
+                                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                                 start_new_session=True, preexec_fn=_die_with_parent)
+    return NodeProcess(node_name, popen, log_path)
+
+
+def start_nodes(params_files: Mapping[str, str | os.PathLike], env: Mapping[str, str],
+                log_dir: str | os.PathLike) -> list[NodeProcess]:
+    """Start every node of ``params_files`` (node name -> parameter file)."""
+    processes: list[NodeProcess] = []
+    try:
+        for node_name, path in params_files.items():
+            processes.append(start_node(node_name, path, env, log_dir))
+    except BaseException:
+        stop_nodes(processes)
+        raise
+    return processes
+
+
+def stop_nodes(processes: Sequence[NodeProcess], sigint_timeout_s: float = 5.0,
+               sigterm_timeout_s: float = 3.0) -> dict[str, int | None]:
+    """Stop every process: SIGINT, then SIGTERM, then SIGKILL; returns name -> exit status.
+
+    Each signal goes to the node's own session (it was started with ``start_new_session``), so
+    nothing it started survives either. Safe to call twice.
+    """
+    for sig, timeout_s in ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
+                           (signal.SIGKILL, 5.0)):
+        running = [p for p in processes if p.returncode is None]
+        if not running:
+            break
+        for process in running:
+            try:
+                os.killpg(process.popen.pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout_s
+        for process in running:
+            try:
+                process.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    return {p.name: p.returncode for p in processes}
+
+
+class _Observer:
+    """The launcher's node: collects the loop's messages by step, and the nodes' diagnostics."""
+
+    def __init__(self, context: Any) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+        from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
+        from rclpy.node import Node
+
+        from edt_tether.nodes.common import (
+            ACTUATOR_STATE_TOPIC,
+            DIAGNOSTICS_QOS,
+            DIAGNOSTICS_TOPIC,
+            OBSERVER_QOS,
+            RESISTANCE_COMMAND_TOPIC,
+            TETHER_STATE_TOPIC,
+        )
+
+        # No parameter services or /rosout: fewer entities for the executor to watch.
+        self.node = Node("edt_launcher", context=context, start_parameter_services=False,
+                         enable_rosout=False)
+        self.states: dict[int, tuple[float, float, float, float]] = {}
+        self.commands: dict[int, tuple[float, int, float, float]] = {}
+        self.applied: dict[int, float] = {}
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self.errors: dict[str, str] = {}
+        self.first_state_wall: float | None = None
+        self.last_applied_wall = 0.0
+        self.last_receipt_wall = 0.0
+        self._error_level = DiagnosticStatus.ERROR
+        self.subscriptions = [
+            self.node.create_subscription(TetherState, TETHER_STATE_TOPIC, self._on_state, OBSERVER_QOS),
+            self.node.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self._on_command,
+                                          OBSERVER_QOS),
+            self.node.create_subscription(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator,
+                                          OBSERVER_QOS),
+        ]
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
+                                      DIAGNOSTICS_QOS)
+
+    def _on_state(self, msg: Any) -> None:
+        self.last_receipt_wall = time.perf_counter()
+        if self.first_state_wall is None:
+            self.first_state_wall = self.last_receipt_wall
+        self.states[msg.step] = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
+
+    def _on_command(self, msg: Any) -> None:
+        self.last_receipt_wall = time.perf_counter()
+        self.commands[msg.step] = (msg.res_u_ohm, msg.mode, msg.x_ref_m, msg.x_ref_dot_m_s)
+
+    def _on_actuator(self, msg: Any) -> None:
+        self.last_receipt_wall = self.last_applied_wall = time.perf_counter()
+        self.applied[msg.step] = msg.res_u_applied_ohm
+
+    def _on_diagnostics(self, msg: Any) -> None:
+        for status in msg.status:
+            if status.name not in NODE_NAMES:
+                continue
+            self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+            if status.level == self._error_level and status.name not in self.errors:
+                self.errors[status.name] = status.message
+
+    def unmatched_topics(self) -> list[str]:
+        return [sub.topic_name for sub in self.subscriptions if sub.get_publisher_count() == 0]
+
+    def counter(self, node_name: str, key: str, default: int = 0) -> int:
+        try:
+            return int(self.diagnostics[node_name][key])
+        except (KeyError, ValueError):
+            return default
+
+    def value(self, node_name: str, key: str) -> float | None:
+        try:
+            return float(self.diagnostics[node_name][key])
+        except (KeyError, ValueError):
+            return None
+
+    def reported_step(self, node_name: str, key: str) -> int:
+        return self.counter(node_name, key, -1)
+
+
+def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
+                 contiguous: bool) -> tuple[SimulationResult, int, int | None]:
+    """The :class:`SimulationResult` of the received samples, the number of missing steps and
+    the first of them.
+
+    A step is recorded when its state, command and actuator state all arrived. With
+    ``contiguous`` (lockstep) the record stops at the first incomplete step, as simulate()
+    stops at its failure; otherwise (realtime, where a node that falls behind skips steps)
+    every complete step is recorded. The step whose state made a node fail has no command and
+    does not count as missing.
+    """
+    scenario = setup.scenario
+    result = SimulationResult(setup)
+    period = scenario.control_period_s
+    newest = max(observer.states, default=-1)
+    first_missing = None
+    for step in range(newest + 1):
+        if not (step in observer.states and step in observer.commands and step in observer.applied):
+            first_missing = step if first_missing is None else first_missing
+            if contiguous:
+                break
+            continue
+        res_u, mode, x_ref, x_ref_dot = observer.commands[step]
+        result.record(step * period, observer.states[step],
+                      ControlOutput(res_u, ControlMode(mode), x_ref, x_ref_dot), observer.applied[step])
+    missing = newest + 1 - len(result.time_s) - (failure is not None)
+    result.failure = failure
+    controller_infeasible = observer.counter("controller_node", "infeasible_commands")
+    actuator_infeasible = observer.counter("actuator_node", "infeasible_commands")
+    # The controller sends max(law, 0) (the actuator refuses negative commands); with a range
+    # starting at 0 the actuator never sees one below its minimum, so the controller counts.
+    min_ohm = 0.0 if scenario.actuator == "ideal" else scenario.potentiometer.min_ohm
+    result.infeasible_command_count = actuator_infeasible + (controller_infeasible if min_ohm == 0.0 else 0)
+    result.authority_lost_count = observer.counter("controller_node", "authority_lost")
+    switch = [t for t, mode in zip(result.time_s, result.modes, strict=True)
+              if mode == ControlMode.HYBRID_LINEAR]
+    result.hybrid_switch_time_s = switch[0] if switch else None
+    if observer.first_state_wall is not None:
+        result.wall_time_s = max(0.0, observer.last_applied_wall - observer.first_state_wall)
+    return result, max(0, missing), first_missing
+
+
+def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lockstep",
+               real_time_factor: float = DEFAULT_REAL_TIME_FACTOR, timeout_s: float = DEFAULT_TIMEOUT_S,
+               domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
+               startup_timeout_s: float = STARTUP_TIMEOUT_S,
+               parameter_overrides: Mapping[str, Mapping[str, Any]] | None = None,
+               progress: bool = False, record_path: str | os.PathLike | None = None) -> LaunchOutcome:
+    """Run ``scenario`` on the three nodes; see the module docstring.
+
+    Parameters
+    ----------
+    scenario : the run (default: the paper's Fig. 8 maneuver), or its
+        :func:`~edt_tether.scenario.build` result (saves solving its equilibria again).
+    mode : ``lockstep`` or ``realtime``.
+    real_time_factor : sim seconds per wall second in realtime mode.
+    timeout_s : longest wall time of the whole call, start-up included (s).
+    domain_id : ROS_DOMAIN_ID of the run (default: the environment's).
+    log_dir : where the parameter files and the nodes' output go, and ROS_LOG_DIR of the nodes
+        (default: a new directory ``edt_launch_*`` under ``$ROS_LOG_DIR``, else under the
+        system's temporary directory; kept).
+    startup_timeout_s : longest wait for the nodes to start and match (s).
+    parameter_overrides : node name -> {dotted parameter name: value}, applied on top of the
+        scenario's values (e.g. ``{"plant_node": {"clock_every_steps": 10}}``).
+    progress : print start-up milestones to stderr.
+    record_path : also record the loop topics, /clock and /diagnostics to this MCAP file
+        (:class:`edt_tether.tools.record.Recorder` on the observer's node; the plant waits for
+        its subscriptions too). The file is finished before this returns, also on errors.
+
+    Returns
+    -------
+    LaunchOutcome
+        With the summary of ``edt simulate --json`` (plus ``mode``, ``steps_per_s``,
+        ``missing_steps``) and the filled :class:`SimulationResult`.
+
+    Raises
+    ------
+    ParameterError
+        Invalid scenario or mode (before anything starts).
+    LaunchError
+        A node exited early (exit_code 3, the message names it and its status) or a timeout
+        (exit_code 4). Every process is stopped before this returns or raises, also on
+        KeyboardInterrupt.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from edt_tether.nodes.common import make_executor
+
+    # A scenario with no equilibrium fails here, before any process starts.
+    setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario or Scenario())
+    scenario = setup.scenario
+    parameters = node_parameters(scenario, mode, real_time_factor,
+                                 observer_count=1 if record_path is None else 2)
+    for node_name, values in (parameter_overrides or {}).items():
+        parameters[node_name].update(values)
+    if log_dir is None:
+        parent = os.environ.get("ROS_LOG_DIR") or None
+        if parent is not None:
+            os.makedirs(parent, exist_ok=True)
+        log_dir = tempfile.mkdtemp(prefix="edt_launch_", dir=parent)
+    log_dir = Path(log_dir)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    env = ros_environment(domain_id, log_dir)
+    final_step = int(round(scenario.duration_s / scenario.control_period_s))
+    started = time.monotonic()
+
+    def say(text: str) -> None:
+        if progress:
+            print(f"edt launch: {text} ({time.monotonic() - started:.1f} s)", file=sys.stderr)
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(env.get("ROS_DOMAIN_ID", "0") or 0),
+               signal_handler_options=SignalHandlerOptions.NO)
+    processes: list[NodeProcess] = []
+    recorder = None
+    try:
+        observer = _Observer(context)
+        if record_path is not None:
+            recorder = _start_recorder(observer.node, record_path)
+        executor = make_executor(context)
+        executor.add_node(observer.node)
+        processes = start_nodes(write_params_files(parameters, log_dir), env, log_dir)
+        say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes)}; logs in {log_dir}")
+
+        def check_processes() -> None:
+            for process in processes:
+                code = process.returncode
+                if code is not None:
+                    tail = process.log_tail(3).replace("\n", " | ")
+                    raise LaunchError(f"{process.name} exited early with {_status_text(code)}"
+                                      + (f": {tail}" if tail else ""), EXIT_NODE_DIED)
+
+        matched = False
+        failure: str | None = None
+        failure_wall = 0.0
+        last_poll = 0.0
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if now - last_poll >= 0.1:
+                last_poll = now
+                check_processes()
+                if not matched:
+                    unmatched = observer.unmatched_topics()
+                    if not unmatched:
+                        matched = True
+                        say("every loop topic matched")
+                    elif now - started > startup_timeout_s:
+                        raise LaunchError(f"nodes not matched after {startup_timeout_s:g} s: no publisher "
+                                          f"on {', '.join(unmatched)}", EXIT_TIMEOUT)
+                if now - started > timeout_s:
+                    raise LaunchError(f"timeout after {timeout_s:g} s: {len(observer.applied)} of "
+                                      f"{final_step + 1} steps done", EXIT_TIMEOUT)
+            if failure is None and observer.errors:
+                node_name, failure = next(iter(observer.errors.items()))
+                failure_wall = now
+                say(f"{node_name} reported: {failure}")
+            if final_step in observer.applied:
+                break
+            if failure is not None and now - failure_wall >= FAILURE_GRACE_S:
+                break
+        say("run complete; draining the last messages and the final diagnostics")
+        last_step = final_step if failure is None else max(observer.applied, default=-1)
+        deadline = time.monotonic() + DIAGNOSTICS_GRACE_S
+        notes: list[str] = []
+        # The three topics arrive through three readers: the final ActuatorState may be taken
+        # before the last states or commands, so spin until nothing has come for a while.
+        while (observer.reported_step("controller_node", "last_step") < last_step
+               or observer.reported_step("actuator_node", "step") < last_step
+               or time.perf_counter() - observer.last_receipt_wall < QUIET_S):
+            if time.monotonic() > deadline:
+                if observer.reported_step("controller_node", "last_step") < last_step:
+                    notes.append("final /diagnostics of the controller or actuator not received: "
+                                 "infeasible_command_count may be low")
+                break
+            executor.spin_once(timeout_sec=0.01)
+        check_processes()
+    finally:
+        if recorder is not None:
+            recorder.stop()
+        codes = stop_nodes(processes)
+        rclpy.try_shutdown(context=context)
+    result, missing, first = _fill_result(observer, setup, failure, contiguous=mode == "lockstep")
+    if missing:
+        lacking = [name for name, samples in (("TetherState", observer.states),
+                                              ("ResistanceCommand", observer.commands),
+                                              ("ActuatorState", observer.applied)) if first not in samples]
+        notes.append(f"{missing} step(s) missing from the observer's samples: step {first} has no "
+                     f"{' / '.join(lacking)} (received {len(observer.states)} states, "
+                     f"{len(observer.commands)} commands, {len(observer.applied)} actuator states)")
+    summary = result.summary() if result.time_s else _empty_summary(result)
+    # The controller sends max(law, 0); the law's own minimum comes from its diagnostics, so
+    # that the key means what it means for simulate().
+    law_min_ohm = observer.value("controller_node", "res_u_law_min_ohm")
+    if result.time_s and law_min_ohm is not None and law_min_ohm < summary["res_u_commanded_min_ohm"]:
+        summary["res_u_commanded_min_ohm"] = law_min_ohm
+    steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
+    summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing)
+    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes)
+
+
+def _start_recorder(node: Any, path: str | os.PathLike) -> Any:
+    """A started :class:`~edt_tether.tools.record.Recorder` of the run's topics on ``node``."""
+    from edt_tether.nodes.common import (
+        ACTUATOR_STATE_TOPIC,
+        CLOCK_TOPIC,
+        DIAGNOSTICS_TOPIC,
+        RESISTANCE_COMMAND_TOPIC,
+        TETHER_STATE_TOPIC,
+    )
+    from edt_tether.tools.record import Recorder
+
+    recorder = Recorder(node, path, (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC,
+                                     CLOCK_TOPIC, DIAGNOSTICS_TOPIC))
+    recorder.start()
+    return recorder
+
+
+def _status_text(code: int) -> str:
+    """``status 2`` or ``signal 9 (SIGKILL)`` for a Popen return code."""
+    if code >= 0:
+        return f"status {code}"
+    try:
+        return f"signal {-code} ({signal.Signals(-code).name})"
+    except ValueError:
+        return f"signal {-code}"
+
+
+def _empty_summary(result: SimulationResult) -> dict[str, Any]:
+    """The summary of a run that failed before its first complete step (summary() needs one)."""
+    return {"ok": False, "converged": False, "failure": result.failure, "final_error_m": None,
+            "y_peak_to_peak_after_maneuver_m": None, "res_total_min_ohm": None,
+            "res_total_max_ohm": None, "res_u_commanded_min_ohm": None,
+            "infeasible_command_count": int(result.infeasible_command_count or 0),
+            "wall_time_s": result.wall_time_s, "controller": result.setup.scenario.controller,
+            "steps": 0}
+
+
+def write_plot(outcome: LaunchOutcome, path: str | os.PathLike) -> Path:
+    """x_A with x_Ad, y_A and Res of the run as PNG (the layout of the paper's Figs. 8-10)."""
+    from edt_tether.analysis.figures import time_series
+    from edt_tether.analysis.maneuvers import Run, run_metrics
+
+    scenario = outcome.result.setup.scenario
+    title = (f"edt launch ({outcome.mode}): {scenario.controller}, Res_u {scenario.from_res_u_ohm:g} -> "
+             f"{scenario.to_res_u_ohm:g} ohm, quadrant {scenario.quadrant}")
+    run = Run(f"ROS {outcome.mode}", outcome.result, run_metrics(outcome.result))
+    return time_series([run], title, Path(path))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from edt_tether.cli import _Parser
+
+    parser = _Parser(prog="edt launch", description="Run a scenario on the three ROS 2 nodes "
+                     "(separate processes) and summarise it like `edt simulate`.")
+    parser.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
+                        help="scenario file (Scenario keys; default: the paper's Fig. 8 maneuver)")
+    parser.add_argument("--mode", choices=MODES, default="lockstep")
+    parser.add_argument("--real-time-factor", type=float, default=DEFAULT_REAL_TIME_FACTOR, metavar="X",
+                        help="realtime mode: sim seconds per wall second "
+                        f"(default {DEFAULT_REAL_TIME_FACTOR:g})")
+    parser.add_argument("--record", metavar="FILE.mcap",
+                        help="record the loop topics, /clock and /diagnostics (rosbag2-compatible MCAP)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON (edt simulate's keys)")
+    parser.add_argument("--summary", metavar="FILE", help="also write the JSON summary to FILE")
+    parser.add_argument("--plot", metavar="FILE.png", help="plot x_A, y_A and Res to a PNG")
+    parser.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
+                        help=f"stop after this wall time (default {DEFAULT_TIMEOUT_S:g} s)")
+    parser.add_argument("--log-dir", metavar="DIR",
+                        help="parameter files and node logs (default: a new temporary directory)")
+    return parser
+
+
+def _raise_interrupt(_signum: int, _frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    # SIGINT too: a shell starts background jobs with SIGINT ignored, and the nodes must be
+    # stopped by the launcher whatever signal ends it.
+    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("edt launch: interrupted; every node stopped", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if not (math.isfinite(args.real_time_factor) and 1.0e-3 <= args.real_time_factor <= 1.0e6):
+        parser.error(f"argument --real-time-factor: {args.real_time_factor!r} must be in [0.001, 1e6]")
+    if not (math.isfinite(args.timeout) and args.timeout > 0.0):
+        parser.error(f"argument --timeout: {args.timeout!r} must be > 0")
+    try:
+        setup = build(load_scenario(args.scenario))
+    except ParameterError as error:
+        print(f"edt launch: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        outcome = run_launch(setup, args.mode, args.real_time_factor, args.timeout,
+                             log_dir=args.log_dir, progress=not args.json, record_path=args.record)
+    except LaunchError as error:
+        print(f"edt launch: error: {error}", file=sys.stderr)
+        return error.exit_code
+    except OSError as error:  # --record FILE not writable
+        print(f"edt launch: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    for note in outcome.notes:
+        print(f"edt launch: warning: {note}", file=sys.stderr)
+    summary = outcome.summary
+    text = json.dumps(summary, indent=2)
+    if args.summary:
+        Path(args.summary).write_text(text + "\n", encoding="utf-8")
+    if args.csv:
+        outcome.result.write_csv(args.csv)
+    if args.plot and outcome.result.time_s:
+        write_plot(outcome, args.plot)
+    if args.json:
+        print(text)
+    else:
+        verdict = "converged" if summary["converged"] else "NOT converged"
+        print(f"{summary['controller']} ({outcome.mode}): {verdict}"
+              + (f"; failure: {summary['failure']}" if summary["failure"] else ""))
+        if summary["steps"]:
+            print(f"  final error {summary['final_error_m']:.3f} m; {summary['steps']} steps in "
+                  f"{summary['wall_time_s']:.2f} s wall ({outcome.steps_per_s:.0f} steps/s)")
+    return outcome.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
