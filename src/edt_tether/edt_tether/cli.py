@@ -7,6 +7,7 @@ arguments exit with status 2 and one line naming the argument.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import re
@@ -17,6 +18,16 @@ from typing import Any
 from edt_tether.model.errors import ParameterError
 
 EXIT_USAGE = 2
+#: Commands with their own parser (ROS system, graph and recording tools):
+#: command -> (module, function, one-line help for ``edt --help``).
+_TOOLS = {
+    "launch": ("edt_tether.tools.launcher", "main",
+               "run a scenario on the three ROS 2 nodes as separate processes (lockstep or realtime)"),
+    "record": ("edt_tether.tools.record", "main", "record topics to a rosbag2-compatible MCAP file"),
+    "echo": ("edt_tether.tools.echo", "main", "print the messages of a topic, like ros2 topic echo"),
+    "topics": ("edt_tether.tools.graph", "topics_main", "list topics with types, publishers, subscribers"),
+    "plot": ("edt_tether.tools.plot", "main", "plot x_A, y_A, Res and tension from an MCAP recording"),
+}
 #: Scenario field -> command-line flag, so that a core error names what the user typed.
 _FLAGS = {
     "from_res_u_ohm": "--from-res-u", "to_res_u_ohm": "--to-res-u", "maneuver_time_s": "--maneuver-time",
@@ -210,15 +221,17 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="coarser sweeps (about a minute)")
     rep.add_argument("--no-progress", action="store_true")
     rep.set_defaults(handler=_reproduce)
+    for name, (_, _, text) in _TOOLS.items():
+        # listed for --help only: main() hands these commands to their own parser
+        sub.add_parser(name, help=f"{text} (edt {name} --help)", add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["launch"]:
-        from edt_tether.tools.launcher import main as launch_main
-
-        return launch_main(argv[1:])
+    if argv[:1] and argv[0] in _TOOLS:
+        module, function, _ = _TOOLS[argv[0]]
+        return getattr(importlib.import_module(module), function)(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
