@@ -14,7 +14,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import root
 
 from edt_tether.analysis.maneuvers import (
     PassThroughActuator,
@@ -26,7 +25,7 @@ from edt_tether.control.linear import PAPER_POLES_PER_S
 from edt_tether.model import equilibria as core_equilibria
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant, find_equilibria
-from edt_tether.model.errors import ParameterError, TetherModelError
+from edt_tether.model.errors import ParameterError
 from edt_tether.model.parameters import TetherParameters
 from edt_tether.scenario import Scenario
 
@@ -52,9 +51,9 @@ def solve_equilibrium_near(model: TetherModel, res_u_ohm: float, x_guess_m: floa
     res_total_ohm = res_u_ohm + model.inherent_resistance_ohm
     if not res_total_ohm > 0.0:
         return None
-    # The core's polish (scipy root on Eqs. 30-31 at rest, then evaluate and linearize) is
-    # private; see the report's API note.
-    return core_equilibria._polish(model, res_u_ohm, res_total_ohm, x_guess_m, y_guess_m)
+    # The core's polish: scipy root on Eqs. (30)-(31) at rest, then evaluate and linearize;
+    # find_equilibria itself refuses Res_u < 0, which the sweeps need.
+    return core_equilibria.polish(model, res_u_ohm, res_total_ohm, x_guess_m, y_guess_m)
 
 
 # --- Equilibrium families (Fig. 4) -----------------------------------------------------------
@@ -289,20 +288,10 @@ def degenerate_set_check(tether: TetherParameters, res_u_ohm: float,
 
 def _land(model: TetherModel, tether: TetherParameters, res_total: float,
           guess: tuple[float, float]) -> Landing:
-    scale = tether.orbital_rate_rad_s**2
-
-    def residual(position: np.ndarray) -> list[float]:
-        try:
-            ax, ay = model.accelerations(position[0], position[1], 0.0, 0.0, res_total)
-        except TetherModelError:
-            return [1e3, 1e3]
-        return [ax / scale, ay / scale]
-
-    solution = root(residual, guess, method="hybr", options={"xtol": 1e-13})
-    x, y = (float(v) for v in solution.x)
     # Residual from Eqs. (30)-(31) directly: a full evaluate() divides by the load, which is
     # exactly zero on the circle.
-    rest_x, rest_y = residual(solution.x)
+    x, y, rest_x, rest_y = core_equilibria.rest_point(model, res_total, guess)
+    scale = tether.orbital_rate_rad_s**2
     return Landing(guess, (x, y), distance_to_orbit_circle_m(tether, x, y),
                    scale * math.hypot(rest_x, rest_y), model.emf(x, y) / res_total)
 

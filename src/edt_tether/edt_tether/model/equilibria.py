@@ -126,7 +126,7 @@ def find_equilibria(res_u_ohm: float, params: TetherParameters | None = None,
     found: list[Equilibrium] = []
     for i, j in cells:
         guess = 0.5 * (chord[i] + chord[i + 1]), 0.5 * (angle[j] + angle[j + 1])
-        equilibrium = _polish(model, res_u_ohm, res_total, guess[0] * math.cos(guess[1]),
+        equilibrium = polish(model, res_u_ohm, res_total, guess[0] * math.cos(guess[1]),
                               guess[0] * math.sin(guess[1]))
         if equilibrium is None or equilibrium.quadrant not in quadrants:
             continue
@@ -135,21 +135,35 @@ def find_equilibria(res_u_ohm: float, params: TetherParameters | None = None,
     return sorted(found, key=lambda e: (e.quadrant, -abs(e.x_m)))
 
 
-def _polish(model: TetherModel, res_u_ohm: float, res_total: float, x_guess: float,
-            y_guess: float) -> Equilibrium | None:
+def rest_point(model: TetherModel, res_total_ohm: float,
+               guess_m: tuple[float, float]) -> tuple[float, float, float, float]:
+    """A zero of the accelerations of Eqs. (30)-(31) at rest (x_dot = y_dot = 0) near ``guess_m``.
+
+    Returns ``(x_m, y_m, residual_x_m, residual_y_m)``: the point hybr stopped at and the
+    accelerations there divided by w^2 (m), so that the caller judges convergence by the
+    residual (hybr may stop on "xtol too small" at a converged point). Where the model
+    raises (straight tether, zero current) the residual is a large constant, which steers
+    the solver back into the valid region.
+    """
     scale = model.orbital_rate_rad_s**2
 
     def residual(position: np.ndarray) -> list[float]:
         try:
-            ax, ay = model.accelerations(position[0], position[1], 0.0, 0.0, res_total)
+            ax, ay = model.accelerations(position[0], position[1], 0.0, 0.0, res_total_ohm)
         except TetherModelError:
             return [1e3, 1e3]
         return [ax / scale, ay / scale]
 
-    solution = root(residual, [x_guess, y_guess], method="hybr", options={"xtol": 1e-13})
-    x, y = (float(v) for v in solution.x)
-    # hybr may stop on "xtol too small" at a converged point: judge by the residual (m).
-    if max(abs(v) for v in residual(solution.x)) > 1e-6 or y >= 0.0:
+    solution = root(residual, list(guess_m), method="hybr", options={"xtol": 1e-13})
+    rest_x, rest_y = residual(solution.x)
+    return float(solution.x[0]), float(solution.x[1]), float(rest_x), float(rest_y)
+
+
+def polish(model: TetherModel, res_u_ohm: float, res_total: float, x_guess: float,
+           y_guess: float) -> Equilibrium | None:
+    """The equilibrium near a guess, or None (no convergence, y >= 0, or a degenerate point)."""
+    x, y, rest_x, rest_y = rest_point(model, res_total, (x_guess, y_guess))
+    if max(abs(rest_x), abs(rest_y)) > 1e-6 or y >= 0.0:
         return None
     try:
         evaluation = model.evaluate(x, y, 0.0, 0.0, res_total)
