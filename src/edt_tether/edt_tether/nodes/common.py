@@ -251,6 +251,7 @@ class EdtNode(Node):
         self.diagnostics = Diagnostics(self, 1.0)
         self._activity = 0
         self._seen_activity = 0
+        self._last_activity_wall = time.monotonic()
 
     def guard(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
         """``callback`` that counts and logs any exception instead of raising into the executor."""
@@ -277,11 +278,18 @@ class EdtNode(Node):
         """Longest wait of the next ``spin_once`` (the main loop's tick resolution)."""
         return 0.05
 
+    #: Wall time without a callback after which the node counts as idle (s). A busy lockstep
+    #: loop has gaps of a few ms between its messages, in which a per-spin idle test made the
+    #: actuator and controller publish /diagnostics at ~80 Hz.
+    IDLE_AFTER_S = 0.1
+
     def tick(self) -> None:
         """Called by the main loop after every ``spin_once``."""
-        idle = self._activity == self._seen_activity
-        self._seen_activity = self._activity
-        self.diagnostics.tick(idle)
+        now = time.monotonic()
+        if self._activity != self._seen_activity:
+            self._seen_activity = self._activity
+            self._last_activity_wall = now
+        self.diagnostics.tick(now - self._last_activity_wall >= self.IDLE_AFTER_S)
 
 
 def make_executor(context: Context | None = None) -> Executor:
