@@ -1,0 +1,63 @@
+"""Fixtures of the system tests; the harness itself is system_harness.py (see its docstring)."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from system_harness import RosTestBed, next_domain_id, tagged_pids
+
+_test_numbers = itertools.count()
+
+
+@pytest.fixture(scope="session")
+def _session_tag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """This pytest process's tag prefix; at the end no process carrying it may be alive."""
+    tag = f"pytest{os.getpid()}-"
+    saved = {key: os.environ.get(key) for key in ("ROS_LOG_DIR", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    # The probes' rcl logging and discovery read these at their first init in this process.
+    os.environ["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("probe_ros_log"))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    yield tag
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+    left = tagged_pids(tag)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"processes left behind by the system tests: {left}"
+
+
+@pytest.fixture()
+def ros(request: pytest.FixtureRequest, tmp_path: Path, tmp_path_factory: pytest.TempPathFactory,
+        _session_tag: str) -> Iterator[RosTestBed]:
+    """An isolated ROS graph for one test; every process and probe is ended afterwards.
+
+    The domain counter lives beside pytest's per-run temp dirs, so every pytest process of this
+    user (xdist workers, concurrent runs) draws from it.
+    """
+    counter_path = tmp_path_factory.getbasetemp().parent / "edt_system_test_domain_counter"
+    # The trailing "." keeps test 1's tag from being a prefix of test 10's.
+    bed = RosTestBed(next_domain_id(counter_path), tmp_path, f"{_session_tag}{next(_test_numbers)}.")
+    try:
+        yield bed
+    finally:
+        left = bed.close()
+        report = getattr(request.node, "rep_call", None)
+        if report is not None and report.failed:
+            print(bed.processes.output())
+    assert not left, f"processes still alive after SIGKILL: {left}"
+
+
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    """Keep each phase's report on the item, so that ``ros`` can print node output on failure."""
+    report = yield
+    setattr(item, f"rep_{report.when}", report)
+    return report

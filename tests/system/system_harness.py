@@ -1,0 +1,355 @@
+"""Harness of the system tests: real node processes on real DDS, isolated and always cleaned up.
+
+The fixtures that use it are in conftest.py (``ros``: one isolated graph per test).
+
+Isolation
+- every test gets its own ROS_DOMAIN_ID in [50, 66) from a counter shared (file lock) by every
+  pytest process of this user, so parallel workers and parallel runs do not share a graph;
+- discovery stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), ROS logs go to the
+  test's tmp_path, node output to files there (printed when a test fails).
+
+Clean-up
+- each process starts in its own session (process group) with an environment tag
+  ``EDT_SYSTEM_TEST_TAG``; the finalizer sends SIGINT to each group, then SIGKILL after a
+  grace period, then SIGKILL to any process still carrying the tag (grandchildren that left
+  the group), and fails the test if one is left after that. A session finalizer checks the
+  whole machine for tags of this pytest process.
+
+The test process talks to the nodes through :class:`RosProbe`: an rclpy node in its own
+context (same domain), spun in a background thread, with helpers to record topics, publish,
+call services and actions with timeouts.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
+from edt_tether.nodes.common import (
+    ACTUATOR_STATE_TOPIC,
+    DIAGNOSTICS_QOS,
+    DIAGNOSTICS_TOPIC,
+    LOOP_QOS,
+    OBSERVER_QOS,
+    RESISTANCE_COMMAND_TOPIC,
+    TETHER_STATE_TOPIC,
+)
+from edt_tether.tools import launcher
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+DOMAIN_BASE = 50
+DOMAIN_COUNT = 16
+TAG_VARIABLE = "EDT_SYSTEM_TEST_TAG"
+#: Grace period between SIGINT and SIGKILL of a node's process group.
+STOP_GRACE_S = 5.0
+#: Longest wait for a node to start (imports, equilibrium solves) and for the graph to match.
+START_TIMEOUT_S = 30.0
+
+
+def tagged_pids(tag_prefix: str) -> list[int]:
+    """PIDs of live processes whose environment holds ``TAG_VARIABLE=<tag_prefix>...``."""
+    needle = f"{TAG_VARIABLE}={tag_prefix}".encode()
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            with open(f"/proc/{entry}/environ", "rb") as handle:
+                environ = handle.read()
+            with open(f"/proc/{entry}/stat", "rb") as handle:
+                state = handle.read().rsplit(b")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != b"Z" and any(item.startswith(needle) for item in environ.split(b"\0")):
+            found.append(int(entry))
+    return found
+
+
+def next_domain_id(counter_path: Path) -> int:
+    """The next ROS_DOMAIN_ID of the range, from a counter file shared under a lock."""
+    with open(counter_path, "a+", encoding="ascii") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        handle.seek(0)
+        text = handle.read().strip()
+        count = int(text) if text.isdigit() else 0
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(count + 1))
+    return DOMAIN_BASE + count % DOMAIN_COUNT
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    popen: subprocess.Popen
+    stdout_path: Path
+    stderr_path: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text(encoding="utf-8", errors="replace")
+
+
+class Processes:
+    """Starts processes in their own sessions with the test's environment; ends them all."""
+
+    def __init__(self, env: dict[str, str], out_dir: Path, tag: str) -> None:
+        self.env = env
+        self.out_dir = out_dir
+        self.tag = tag
+        self.started: list[NodeProcess] = []
+
+    def start(self, name: str, argv: Sequence[str]) -> NodeProcess:
+        stdout_path = self.out_dir / f"{name}.stdout"
+        stderr_path = self.out_dir / f"{name}.stderr"
+        with open(stdout_path, "wb") as out, open(stderr_path, "wb") as err:
+            popen = subprocess.Popen(list(argv), env=self.env, stdout=out, stderr=err,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+        process = NodeProcess(name, popen, stdout_path, stderr_path)
+        self.started.append(process)
+        return process
+
+    def start_node(self, node_name: str, params_file: Path | None = None,
+                   extra: Sequence[str] = ()) -> NodeProcess:
+        """A node's console script (as ``edt launch`` starts it), with a params file and ROS args."""
+        return self.start(node_name, launcher.node_command(node_name, params_file, extra))
+
+    def stop_all(self) -> list[int]:
+        """SIGINT every group, SIGKILL after the grace period; PIDs still alive afterwards."""
+        for process in self.started:
+            _signal_group(process.popen, signal.SIGINT)
+        deadline = time.monotonic() + STOP_GRACE_S
+        for process in self.started:
+            try:
+                process.popen.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for process in self.started:
+            _signal_group(process.popen, signal.SIGKILL)
+            if process.popen.poll() is None:
+                process.popen.wait(STOP_GRACE_S)
+        for pid in tagged_pids(self.tag):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        time.sleep(0.1)
+        return tagged_pids(self.tag)
+
+    def output(self) -> str:
+        parts = []
+        for process in self.started:
+            for label, path in (("stdout", process.stdout_path), ("stderr", process.stderr_path)):
+                text = path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
+                if text.strip():
+                    parts.append(f"----- {process.name} {label} (exit {process.popen.poll()})\n"
+                                 f"{text[-4000:]}")
+        return "\n".join(parts)
+
+
+def _signal_group(popen: subprocess.Popen, signum: int) -> None:
+    """Signal the process group led by ``popen`` (its own session), if any member is left."""
+    try:
+        os.killpg(popen.pid, signum)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+class RosProbe:
+    """The test's own rclpy node in the test's domain, spun in a background thread."""
+
+    def __init__(self, domain_id: int, name: str = "system_test_probe") -> None:
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.received: dict[str, list[Any]] = {}
+        self.latest_diagnostics: dict[str, dict[str, str]] = {}
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while self.context.ok():
+                self.executor.spin_once(timeout_sec=0.05)
+        except (ExternalShutdownException, RuntimeError):
+            pass
+
+    def close(self) -> None:
+        self.context.try_shutdown()
+        self._thread.join(5.0)
+        self.executor.shutdown(1.0)
+        self.node.destroy_node()
+
+    def record(self, topic: str, msg_type: type) -> list[Any]:
+        """Keep every message of ``topic`` in the returned list.
+
+        With the collectors' QoS (reliable, transient-local, deep history): the probe shares two
+        cores with three nodes, and with a loop reader's depth a late take would overwrite
+        samples (the test would see fewer steps than were published).
+        """
+        messages = self.received.setdefault(topic, [])
+        self.node.create_subscription(msg_type, topic, messages.append, OBSERVER_QOS)
+        return messages
+
+    def watch_diagnostics(self) -> dict[str, dict[str, str]]:
+        """Latest /diagnostics values (key -> text) of each node, by node name."""
+        def on_array(array: DiagnosticArray) -> None:
+            for status in array.status:
+                values = {kv.key: kv.value for kv in status.values}
+                values["level"] = str(int.from_bytes(status.level, "little") if isinstance(
+                    status.level, bytes) else status.level)
+                values["message"] = status.message
+                self.latest_diagnostics[status.name] = values
+
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_array, DIAGNOSTICS_QOS)
+        return self.latest_diagnostics
+
+    def publisher(self, topic: str, msg_type: type, qos: Any = None):
+        return self.node.create_publisher(msg_type, topic, qos or LOOP_QOS)
+
+    def call(self, srv_type: type, name: str, request: Any, timeout_s: float = 10.0) -> Any:
+        """Call a service and return its response; fails the test on a timeout."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert client.wait_for_service(timeout_sec=timeout_s), f"service {name} not available"
+            return self.wait_future(client.call_async(request), timeout_s, f"response of {name}")
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name: str, values: dict[str, Any], timeout_s: float = 10.0) -> list:
+        """``/<node>/set_parameters`` with ``values``: the list of SetParametersResult."""
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
+        return self.call(SetParameters, f"/{node_name}/set_parameters", request, timeout_s).results
+
+    def get_parameters(self, node_name: str, names: Sequence[str], timeout_s: float = 10.0) -> list:
+        """``/<node>/get_parameters``: the ParameterValue messages of ``names``."""
+        request = GetParameters.Request(names=list(names))
+        return self.call(GetParameters, f"/{node_name}/get_parameters", request, timeout_s).values
+
+    @staticmethod
+    def wait_future(future: Any, timeout_s: float, what: str) -> Any:
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        assert done.wait(timeout_s), f"timed out after {timeout_s:g} s waiting for {what}"
+        return future.result()
+
+
+def wait_until(predicate: Callable[[], bool], timeout_s: float, what: str,
+               processes: Processes | None = None) -> None:
+    """Poll ``predicate`` every 10 ms; fail naming ``what`` (and any dead node) on timeout."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if processes is not None:
+            dead = [p for p in processes.started if not p.alive()]
+            assert not dead, (f"while waiting for {what}: {dead[0].name} exited with "
+                              f"{dead[0].popen.returncode}: {dead[0].stderr()[-2000:]}")
+        assert time.monotonic() < deadline, f"timed out after {timeout_s:g} s waiting for {what}"
+        time.sleep(0.01)
+
+
+def write_params_files(directory: Path, scenario: Any, plant: dict[str, Any] | None = None,
+                       controller: dict[str, Any] | None = None,
+                       actuator: dict[str, Any] | None = None) -> dict[str, Path]:
+    """Node name -> params file giving the node the values of ``scenario`` (as ``edt launch``).
+
+    ``plant`` / ``controller`` / ``actuator`` add or override node-specific values (dotted names).
+    """
+    parameters = launcher.node_parameters(scenario)
+    for node_name, extra in (("plant_node", plant), ("controller_node", controller),
+                             ("actuator_node", actuator)):
+        parameters[node_name].update(extra or {})
+    return launcher.write_params_files(parameters, directory)
+
+
+class RosTestBed:
+    """What a system test gets: its domain, environment, processes and probes.
+
+    ``env`` is the parent environment with the test's domain, loopback discovery, ROS logs
+    under ``tmp_path`` and the tag. :meth:`close` ends probes and processes and returns the
+    PIDs of any tagged process still alive.
+    """
+
+    def __init__(self, domain_id: int, tmp_path: Path, tag: str) -> None:
+        log_dir = tmp_path / "ros_log"
+        log_dir.mkdir(exist_ok=True)
+        env = dict(os.environ)
+        for key in ("ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS", "FASTRTPS_DEFAULT_PROFILES_FILE"):
+            env.pop(key, None)
+        env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_LOG_DIR=str(log_dir), AMENT_PREFIX_PATH=env.get("AMENT_PREFIX_PATH", sys.prefix),
+                   PYTHONUNBUFFERED="1", **{TAG_VARIABLE: tag})
+        self.domain_id = domain_id
+        self.tag = tag
+        self.tmp_path = tmp_path
+        self.env = env
+        self.processes = Processes(env, tmp_path, tag)
+        self._probes: list[RosProbe] = []
+
+    def probe(self, name: str = "system_test_probe") -> RosProbe:
+        probe = RosProbe(self.domain_id, name)
+        self._probes.append(probe)
+        return probe
+
+    def close(self) -> list[int]:
+        for probe in self._probes:
+            probe.close()
+        return self.processes.stop_all()
+
+
+@dataclass
+class Loop:
+    """The three nodes of one run and the probe recording the loop's topics."""
+
+    probe: RosProbe
+    plant: NodeProcess
+    controller: NodeProcess
+    actuator: NodeProcess
+    states: list[Any]
+    commands: list[Any]
+    actuator_states: list[Any]
+    diagnostics: dict[str, dict[str, str]]
+
+    @property
+    def nodes(self) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
+        return self.plant, self.controller, self.actuator
+
+
+def start_loop(bed: RosTestBed, scenario: Any, plant: dict[str, Any] | None = None,
+               controller: dict[str, Any] | None = None,
+               actuator: dict[str, Any] | None = None) -> Loop:
+    """Start plant, controller and actuator for ``scenario``; the probe records all loop topics.
+
+    The probe takes the launcher's place as the plant's one observer (``observer_count`` 1), so
+    the plant steps only once the probe is subscribed to every loop topic and the probe sees
+    every step from step 0.
+    """
+    probe = bed.probe()
+    states = probe.record(TETHER_STATE_TOPIC, TetherState)
+    commands = probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
+    actuator_states = probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
+    diagnostics = probe.watch_diagnostics()
+    params = write_params_files(bed.tmp_path, scenario, plant, controller, actuator)
+    nodes = [bed.processes.start_node(name, params[name]) for name in launcher.NODE_NAMES]
+    return Loop(probe, *nodes, states, commands, actuator_states, diagnostics)

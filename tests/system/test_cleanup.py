@@ -1,0 +1,32 @@
+"""The harness ends every process it started, also stubborn ones and ones that left the group.
+
+No ROS here: plain Python children. A child that ignores SIGINT must be killed after the grace
+period; a grandchild that escaped into its own session (``setsid``) is found by the
+environment tag and killed too.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from system_harness import tagged_pids, wait_until
+
+STUBBORN = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); time.sleep(600)"
+ESCAPING = ("import subprocess, sys, time; "
+            "subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)'], "
+            "start_new_session=True); time.sleep(600)")
+
+
+def test_stop_all_ends_stubborn_and_escaped_processes(ros) -> None:
+    stubborn = ros.processes.start("stubborn", [sys.executable, "-c", STUBBORN])
+    escaping = ros.processes.start("escaping", [sys.executable, "-c", ESCAPING])
+    wait_until(lambda: len(tagged_pids(ros.tag)) == 3, 10.0, "three tagged processes")
+    time.sleep(0.2)  # the stubborn child has installed its SIGINT handler
+
+    left = ros.processes.stop_all()
+
+    assert left == []
+    assert tagged_pids(ros.tag) == []
+    assert stubborn.popen.returncode == -9  # SIGINT ignored: killed after the grace period
+    assert escaping.popen.returncode == -2  # SIGINT: KeyboardInterrupt

@@ -1,0 +1,162 @@
+"""colcon install tree: the repository built as a ROS 2 workspace, a node started as `ros2 run` does.
+
+SLOW: the module fixture runs a real ``colcon build`` of both packages (edt_interfaces' rosidl
+generation and compilation dominate: ~30 s of CPU, 1-1.5 min of wall time on a loaded 2-core
+machine), once for the whole module, into pytest's temporary directory (the source tree is only
+read). It builds against the venv's ROS wheels, as docs/ros_install.md describes
+(AMENT_PREFIX_PATH / CMAKE_PREFIX_PATH = the venv prefix, the workspace's default isolated
+layout ``install/<package>/``).
+
+The node is then started the way ``ros2 run edt_tether actuator_node`` starts it: the shell
+environment of ``install/setup.sh``, the package prefix found first in AMENT_PREFIX_PATH, the
+executable ``<prefix>/lib/edt_tether/actuator_node``, ROS arguments after it. Domain 70.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from system_harness import TAG_VARIABLE, Processes, RosTestBed
+
+REPO = Path(__file__).resolve().parents[2]
+VENV = Path(sys.prefix)
+PYTHON_DIR = f"python{sys.version_info.major}.{sys.version_info.minor}"
+NODES = ("plant_node", "controller_node", "actuator_node")
+BUILD_TIMEOUT_S = 600.0
+DOMAIN_ID = 70
+#: Variables of the test process that must not leak into a freshly sourced workspace shell.
+_NOT_INHERITED = ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH", "PYTHONPATH", "COLCON_PREFIX_PATH",
+                  "CMAKE_PREFIX_PATH", "AMENT_PREFIX_PATH")
+
+
+def underlay_env(base: dict[str, str]) -> dict[str, str]:
+    """``base`` as a shell that sourced only the underlay: the venv's ROS wheels."""
+    env = {key: value for key, value in base.items() if key not in _NOT_INHERITED}
+    env.update(AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV),
+               PATH=f"{VENV / 'bin'}{os.pathsep}{base.get('PATH', '/usr/bin:/bin')}")
+    return env
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``colcon build`` of src/ and msg_defs/ into a temporary build, install and log base."""
+    out = tmp_path_factory.mktemp("colcon")
+    command = [str(VENV / "bin" / "colcon"), "--log-base", str(out / "log"), "build",
+               "--base-paths", str(REPO / "src"), str(REPO / "msg_defs"),
+               "--build-base", str(out / "build"), "--install-base", str(out / "install"),
+               "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"]
+    started = time.monotonic()
+    result = subprocess.run(command, cwd=out, env=underlay_env(dict(os.environ)), capture_output=True,
+                            text=True, timeout=BUILD_TIMEOUT_S)
+    print(f"colcon build: {time.monotonic() - started:.1f} s")
+    assert result.returncode == 0, f"colcon build failed:\n{result.stdout[-6000:]}\n{result.stderr[-3000:]}"
+    for package in ("edt_interfaces", "edt_tether"):
+        assert f"Finished <<< {package}" in result.stdout, result.stdout[-2000:]
+    return out / "install"
+
+
+def sourced_env(install: Path, base: dict[str, str]) -> dict[str, str]:
+    """The environment after ``. install/setup.sh`` in a shell whose underlay is the venv."""
+    result = subprocess.run(["sh", "-c", '. "$0/setup.sh" && env -0', str(install)], env=underlay_env(base),
+                            capture_output=True, check=True, timeout=60)
+    pairs = (item.split("=", 1) for item in result.stdout.decode().split("\0") if "=" in item)
+    return dict(pairs)
+
+
+def package_prefix(env: dict[str, str], package: str) -> Path:
+    """The first AMENT_PREFIX_PATH entry holding ``package`` (what ``ros2 run`` looks up)."""
+    for prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep):
+        if (Path(prefix) / "share" / "ament_index" / "resource_index" / "packages" / package).is_file():
+            return Path(prefix)
+    raise AssertionError(f"{package} is in no prefix of {env['AMENT_PREFIX_PATH']}")
+
+
+def test_install_tree_layout(workspace: Path) -> None:
+    tether = workspace / "edt_tether"
+    interfaces = workspace / "edt_interfaces"
+    for node in NODES:
+        executable = tether / "lib" / "edt_tether" / node
+        assert os.access(executable, os.X_OK), executable
+        shebang = executable.read_text().splitlines()[0]
+        assert Path(shebang.removeprefix("#!")).resolve() == Path(sys.executable).resolve()
+    for prefix, package in ((tether, "edt_tether"), (interfaces, "edt_interfaces")):
+        assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / package).is_file()
+        assert (prefix / "share" / package / "package.xml").read_bytes() == (
+            REPO / ("src" if package == "edt_tether" else "msg_defs") / package / "package.xml").read_bytes()
+    source_config = REPO / "src" / "edt_tether" / "edt_tether" / "config"
+    assert sorted(p.name for p in (tether / "share" / "edt_tether" / "config").iterdir()) == [
+        "actuator.yaml", "controller.yaml", "plant.yaml"]
+    for path in (tether / "share" / "edt_tether" / "config").iterdir():
+        assert path.read_bytes() == (source_config / path.name).read_bytes()
+    launch_dir = tether / "share" / "edt_tether" / "launch"
+    assert sorted(p.name for p in launch_dir.iterdir()) == ["edt_system.launch.py", "fig8.yaml"]
+    for path in launch_dir.iterdir():
+        assert path.read_bytes() == (REPO / "launch_scripts" / path.name).read_bytes()
+    site = tether / "lib" / PYTHON_DIR / "site-packages" / "edt_tether"
+    for module in ("cli.py", "nodes/actuator_node.py", "tools/record.py", "config/actuator.yaml"):
+        assert (site / module).is_file(), module
+
+    index = interfaces / "share" / "ament_index" / "resource_index"
+    listed = (index / "rosidl_interfaces" / "edt_interfaces").read_text().split()
+    for name in ("TetherState", "ResistanceCommand", "ActuatorState"):
+        assert f"msg/{name}.msg" in listed
+        assert (interfaces / "share" / "edt_interfaces" / "msg" / f"{name}.msg").read_bytes() == (
+            REPO / "msg_defs" / "edt_interfaces" / "msg" / f"{name}.msg").read_bytes()
+    assert "action/Maneuver.action" in listed
+    assert (interfaces / "lib" / "libedt_interfaces__rosidl_typesupport_fastrtps_c.so").is_file()
+    python_msg = interfaces / "lib" / PYTHON_DIR / "site-packages" / "edt_interfaces" / "msg"
+    assert (python_msg / "_tether_state.py").is_file()
+
+
+@pytest.fixture()
+def node_bed(tmp_path: Path, _session_tag: str) -> Iterator[tuple[RosTestBed, list[Processes]]]:
+    bed = RosTestBed(DOMAIN_ID, tmp_path, f"{_session_tag}install{DOMAIN_ID}")
+    extra: list[Processes] = []
+    yield bed, extra
+    left = [pid for processes in extra for pid in processes.stop_all()] + bed.close()
+    assert not left, f"processes still alive after SIGKILL: {left}"
+
+
+def test_node_runs_from_the_install_tree_as_ros2_run_starts_it(workspace: Path, node_bed,
+                                                               tmp_path: Path) -> None:
+    bed, extra = node_bed
+    env = sourced_env(workspace, bed.env)
+    assert env[TAG_VARIABLE] == bed.tag  # the clean-up finds what runs in this environment
+    prefix = package_prefix(env, "edt_tether")
+    # The workspace overlays the venv, which has its own (editable) edt_tether in its ament index.
+    assert prefix == workspace / "edt_tether"
+    assert package_prefix(env, "edt_interfaces") == workspace / "edt_interfaces"
+    env["PYTHONVERBOSE"] = "1"  # every import names the file it came from (stderr)
+    processes = Processes(env, tmp_path, bed.tag)
+    extra.append(processes)
+    node = processes.start("actuator_node", [
+        str(prefix / "lib" / "edt_tether" / "actuator_node"),
+        "--ros-args", "-p", "from_res_u_ohm:=12.5", "-p", "control_period_s:=5.0"])
+
+    probe = bed.probe("install_tree_probe")
+    values = probe.get_parameters("actuator_node", ["from_res_u_ohm", "control_period_s", "max_command_ohm"],
+                                  timeout_s=60.0)
+    # The two -p overrides, and a default of the install tree's config/actuator.yaml.
+    assert [v.double_value for v in values] == [12.5, 5.0, 1.0e6]
+
+    # The code and the message extension modules that run are the install tree's, not the venv's.
+    # (The C libraries they link, lib/libedt_interfaces__*.so, come from either copy: the wheels'
+    # bootstrapper rebuilds LD_LIBRARY_PATH in random order. Both are built from msg_defs/.)
+    with open(f"/proc/{node.popen.pid}/maps", encoding="utf-8") as maps:
+        extensions = {line.split()[-1] for line in maps if "site-packages/edt_interfaces/" in line}
+    site = workspace / "edt_interfaces" / "lib" / PYTHON_DIR / "site-packages" / "edt_interfaces"
+    assert extensions and all(path.startswith(str(site)) for path in extensions), extensions
+    node_source = workspace / "edt_tether" / "lib" / PYTHON_DIR / "site-packages" / "edt_tether" / "nodes"
+    verbose = node.stderr_path.read_text(encoding="utf-8", errors="replace")
+    imports = [line for line in verbose.splitlines() if "actuator_node.py" in line]
+    assert imports and all(str(node_source / "actuator_node.py") in line for line in imports), imports[:5]
+
+    os.killpg(node.popen.pid, signal.SIGINT)
+    assert node.popen.wait(30.0) == 0
