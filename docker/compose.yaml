@@ -21,3 +21,11 @@ services:
   actuator:
     <<: *node
     command: ["actuator_node"]
+  # Optional: `docker compose -f docker/compose.yaml --profile record up` also records every
+  # topic to ./recordings/run.mcap (rosbag2-compatible; `edt record --repair` if it was killed).
+  recorder:
+    <<: *node
+    profiles: ["record"]
+    command: ["edt", "record", "/recordings/run.mcap"]
+    volumes:
+      - ./recordings:/recordings
