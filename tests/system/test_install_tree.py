@@ -92,7 +92,7 @@ def test_install_tree_layout(workspace: Path) -> None:
             REPO / ("src" if package == "edt_tether" else "msg_defs") / package / "package.xml").read_bytes()
     source_config = REPO / "src" / "edt_tether" / "edt_tether" / "config"
     assert sorted(p.name for p in (tether / "share" / "edt_tether" / "config").iterdir()) == [
-        "actuator.yaml", "controller.yaml", "plant.yaml"]
+        "actuator.yaml", "controller.yaml", "inject.yaml", "plant.yaml"]
     for path in (tether / "share" / "edt_tether" / "config").iterdir():
         assert path.read_bytes() == (source_config / path.name).read_bytes()
     launch_dir = tether / "share" / "edt_tether" / "launch"

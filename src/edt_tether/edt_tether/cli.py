@@ -27,6 +27,7 @@ _TOOLS = {
     "echo": ("edt_tether.tools.echo", "main", "print the messages of a topic, like ros2 topic echo"),
     "topics": ("edt_tether.tools.graph", "topics_main", "list topics with types, publishers, subscribers"),
     "plot": ("edt_tether.tools.plot", "main", "plot x_A, y_A, Res and tension from an MCAP recording"),
+    "inject": ("edt_tether.tools.inject", "main", "drop, delay, freeze or perturb a loop topic's messages"),
 }
 #: Scenario field -> command-line flag, so that a core error names what the user typed.
 _FLAGS = {
