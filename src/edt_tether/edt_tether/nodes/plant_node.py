@@ -262,7 +262,10 @@ class PlantNode(EdtNode):
     def _finish(self) -> None:
         self._phase = "finished"
         wall = time.monotonic() - self._started_wall
-        self.diagnostics.set(wall_time_s=wall, steps_per_s=self._step / wall if wall > 0.0 else math.inf)
+        x, x_dot, y, y_dot = self._plant.state
+        # The loop's own rate and end state, for a run without observers (the DDS benchmark).
+        self.diagnostics.set(wall_time_s=wall, steps_per_s=self._step / wall if wall > 0.0 else math.inf,
+                             final_x_m=x, final_y_m=y, final_x_dot_m_s=x_dot, final_y_dot_m_s=y_dot)
         self.get_logger().info(f"finished: {self._step} steps to t = {self._step * self._period:g} s "
                                f"in {wall:.3f} s wall ({self._step / max(wall, 1e-9):.0f} steps/s)")
 
