@@ -61,6 +61,8 @@ EXIT_TIMEOUT = 4
 EXIT_INTERRUPTED = 130
 DEFAULT_REAL_TIME_FACTOR = 1000.0
 DEFAULT_TIMEOUT_S = 600.0
+#: Wall time between two redraws of the live status line (s).
+LIVE_STATUS_PERIOD_S = 0.5
 #: Longest wait for the three processes to start and match (s): imports and equilibrium
 #: solves take 2-3 s per node alone, several times that on a loaded 2-core machine.
 STARTUP_TIMEOUT_S = 90.0
@@ -396,7 +398,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
                startup_timeout_s: float = STARTUP_TIMEOUT_S,
                parameter_overrides: Mapping[str, Mapping[str, Any]] | None = None,
-               progress: bool = False, record_path: str | os.PathLike | None = None) -> LaunchOutcome:
+               progress: bool = False, record_path: str | os.PathLike | None = None,
+               live_status: bool = False) -> LaunchOutcome:
     """Run ``scenario`` on the three nodes; see the module docstring.
 
     Parameters
@@ -414,6 +417,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     parameter_overrides : node name -> {dotted parameter name: value}, applied on top of the
         scenario's values (e.g. ``{"plant_node": {"clock_every_steps": 10}}``).
     progress : print start-up milestones to stderr.
+    live_status : while the run goes, keep one status line on stderr (sim time, real-time
+        factor, distance to the target, Res); for a terminal, not for logs.
     record_path : also record the loop topics, /clock and /diagnostics to this MCAP file
         (:class:`edt_tether.tools.record.Recorder` on the observer's node; the plant waits for
         its subscriptions too). The file is finished before this returns, also on errors.
@@ -485,7 +490,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         matched = False
         failure: str | None = None
         failure_wall = 0.0
-        last_poll = 0.0
+        last_poll = last_status = 0.0
         while True:
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
@@ -500,6 +505,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                     elif now - started > startup_timeout_s:
                         raise LaunchError(f"nodes not matched after {startup_timeout_s:g} s: no publisher "
                                           f"on {', '.join(unmatched)}", EXIT_TIMEOUT)
+                if live_status and matched and now - last_status >= LIVE_STATUS_PERIOD_S:
+                    last_status = now
+                    print("\r" + _status_line(observer, setup), end="", file=sys.stderr, flush=True)
                 if now - started > timeout_s:
                     raise LaunchError(f"timeout after {timeout_s:g} s: {len(observer.applied)} of "
                                       f"{final_step + 1} steps done", EXIT_TIMEOUT)
@@ -511,6 +519,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 break
             if failure is not None and now - failure_wall >= FAILURE_GRACE_S:
                 break
+        if live_status and last_status > 0.0:
+            print(file=sys.stderr)
         say("run complete; draining the last messages and the final diagnostics")
         last_step = final_step if failure is None else max(observer.applied, default=-1)
         deadline = time.monotonic() + DIAGNOSTICS_GRACE_S
@@ -549,6 +559,22 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing)
     return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes)
+
+
+def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
+    """``t = ... s  x ...  |Z - Z*| ... m  Res ... ohm`` from the newest samples (fixed width)."""
+    if not observer.states or observer.first_state_wall is None:
+        return "waiting for the first state"
+    step = max(observer.states)
+    x_m, _, y_m, _ = observer.states[step]
+    sim_s = step * setup.scenario.control_period_s
+    wall_s = time.perf_counter() - observer.first_state_wall
+    factor = sim_s / wall_s if wall_s > 0.0 else math.inf
+    error_m = math.hypot(x_m - setup.target.x_m, y_m - setup.target.y_m)
+    applied = observer.applied.get(max(observer.applied)) if observer.applied else math.nan
+    res_total = applied + setup.model.inherent_resistance_ohm
+    return (f"t = {sim_s:9.0f} s  x{factor:8.0f} real time  distance to target {error_m:9.2f} m  "
+            f"Res {res_total:8.2f} ohm ")
 
 
 def _start_recorder(node: Any, path: str | os.PathLike) -> Any:
@@ -656,7 +682,8 @@ def _main(argv: list[str] | None) -> int:
         return EXIT_USAGE
     try:
         outcome = run_launch(setup, args.mode, args.real_time_factor, args.timeout,
-                             log_dir=args.log_dir, progress=not args.json, record_path=args.record)
+                             log_dir=args.log_dir, progress=not args.json, record_path=args.record,
+                             live_status=sys.stderr.isatty())
     except LaunchError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         return error.exit_code
