@@ -48,9 +48,8 @@ SPECIAL = (math.nan, math.inf, -math.inf, -1.0, -5e-324, 0.0, 5e-324, 1.0e6, 1.0
            1.0e12, 1.0e308, -1.0e308)
 NODE_ARGS = ("-p", f"max_step_jump:={MAX_STEP_JUMP}", "-p", "diagnostics_period_s:=0.05")
 INT32_MAX = 2**31 - 1
-#: Largest applied resistance the plant fuzz sends (ohm); 1e300 stops the model.
+#: Largest applied resistance the plant fuzz sends (ohm), so that the model keeps running.
 APPLIED_MAX_OHM = 200.0
-ERROR_LEVEL = "2"
 
 
 @dataclass
@@ -194,8 +193,8 @@ def controller_valid(msg: TetherState) -> bool:
 
 
 def plant_message(draw, oracle: Oracle) -> ActuatorState:
-    # A huge applied resistance is valid but stops the model (zero current): finite values are
-    # folded into [0, 200] ohm, so that the run goes on; test_fuzz_plant_node checks the stop.
+    # Finite values are folded into [0, 200] ohm, so that the model keeps running;
+    # test_fuzz_plant_node checks the refusal of a resistance beyond max_applied_res_u_ohm.
     applied = draw(float_value(st.floats(0.0, 200.0)))
     if math.isfinite(applied) and applied > APPLIED_MAX_OHM:
         applied = math.fmod(applied, APPLIED_MAX_OHM)
@@ -343,20 +342,19 @@ def test_fuzz_plant_node(ros) -> None:
     assert [m.res_u_ohm for m in outputs[1:]] == [m.res_u_applied_ohm for m in oracle.accepted]
     assert all(m.status != TetherState.STATUS_FAULT for m in outputs)
 
-    # A valid but huge resistance: the model reports zero current; the plant stops, says so and
-    # refuses what follows as stale, without a crash or a NaN state.
+    # An applied resistance beyond max_applied_res_u_ohm (default 1e6 ohm, the laws' open-circuit
+    # command) is refused as out of range and counted; the next valid one is applied.
     diagnostics = probe.latest_diagnostics
+    rejected = oracle.counters["rejected_actuator_states"] + 1
     for applied_ohm in (1.0e300, 20.0):
-        msg = ActuatorState(res_u_commanded_ohm=applied_ohm, res_u_applied_ohm=applied_ohm)
+        msg = ActuatorState(res_u_commanded_ohm=20.0, res_u_applied_ohm=applied_ohm)
         publisher.publish(_stamp(msg, (step, step * 10, 0)))
-    stale = oracle.counters["stale_actuator_states"] + 1
-    wait_until(lambda: diagnostics["plant_node"].get("phase") == "failed"
-               and diagnostics["plant_node"].get("stale_actuator_states") == str(stale), WAIT_S,
-               f"phase failed and stale_actuator_states {stale}", ros.processes)
+    wait_until(lambda: len(outputs) >= step + 2
+               and diagnostics["plant_node"].get("rejected_actuator_states") == str(rejected), WAIT_S,
+               f"state {step + 1} and rejected_actuator_states {rejected}", ros.processes)
     status = diagnostics["plant_node"]
-    assert status["level"] == ERROR_LEVEL
-    assert status["message"].startswith(f"plant at t = {step * PERIOD_S:g} s: ZeroCurrentError: ")
-    assert len(outputs) == step + 1
+    assert "res_u_applied_ohm = 1e+300 is beyond +-1e+06" in status["last_error"]
+    assert outputs[step + 1].step == step + 1 and outputs[step + 1].res_u_ohm == 20.0
     assert all(math.isfinite(v) for m in outputs for v in float_values(m))
     answers(probe, node)
 

@@ -102,6 +102,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("near_straight_tension_ratio", float, "status NEAR_STRAIGHT above this fraction of "
               "the tether's yield load", low=0.0, high=1.0),
     ParamSpec("near_zero_current_a", float, "status NEAR_ZERO_CURRENT below this |I|", "A", 0.0, 1.0e3),
+    ParamSpec("max_applied_res_u_ohm", float, "an ActuatorState applying more is refused as out of "
+              "range (default: the laws' open-circuit command)", "ohm", 1.0, 1.0e12),
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
 
@@ -201,8 +203,10 @@ class PlantNode(EdtNode):
             self._last_clock_wall = now
 
     def _on_actuator_state(self, msg: ActuatorState) -> None:
-        reason = bad_fields(msg, ("res_u_commanded_ohm", "res_u_applied_ohm"),
-                            non_negative=("res_u_commanded_ohm", "res_u_applied_ohm"))
+        # the command is only reported (finite, >= 0); the applied value is integrated: bounded too
+        reason = (bad_fields(msg, ("res_u_commanded_ohm",), non_negative=("res_u_commanded_ohm",))
+                  or bad_fields(msg, ("res_u_applied_ohm",), non_negative=("res_u_applied_ohm",),
+                                limit=self.params.values["max_applied_res_u_ohm"]))
         if reason is None and not stamp_matches(msg.header.stamp, msg.step * self._period):
             reason = f"stamp does not match step {msg.step}"
         if reason is not None:
