@@ -129,12 +129,19 @@ def initial_state(scenario: Scenario, start: Equilibrium) -> tuple[float, float,
 
 
 def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
-                     target: Equilibrium, start_time_s: float = 0.0) -> Controller:
-    """The control law named by ``scenario.controller``, for a maneuver start -> target."""
+                     target: Equilibrium, start_time_s: float = 0.0,
+                     reference_start_m: float | None = None) -> Controller:
+    """The control law named by ``scenario.controller``, for a maneuver start -> target.
+
+    The reference x_Ad(t) runs from ``reference_start_m`` (default: the start equilibrium's
+    x_A) to the target's; a maneuver begun away from an equilibrium (a new goal mid-flight)
+    starts it where A is, so that the law does not first chase a distant reference.
+    """
     res_i = model.inherent_resistance_ohm
     if scenario.controller == "linear":
         return LinearController(target, res_i, scenario.poles_per_s)
-    reference = QuinticReference(start.x_m, target.x_m, scenario.maneuver_time_s, start_time_s)
+    reference = QuinticReference(start.x_m if reference_start_m is None else reference_start_m,
+                                 target.x_m, scenario.maneuver_time_s, start_time_s)
     nonlinear = FeedbackLinearizationController(model, reference, scenario.k1_per_s,
                                                 scenario.k2_per_s2, scenario.implicit_fl,
                                                 start.res_u_ohm)

@@ -127,6 +127,8 @@ class _Law:
     target: Equilibrium
     start_time_s: float
     controller: Controller
+    reference_start_m: float | None = None
+    """Where x_Ad(t) starts; None: at ``start`` (the first maneuver, as simulate() flies it)."""
 
 
 @dataclass
@@ -207,13 +209,18 @@ class ControllerNode(EdtNode):
         if new_maneuver and self._goal is not None:
             self._end_goal(False, "superseded by a parameter change")
 
-    def _install(self, time_s: float) -> None:
+    def _install(self, time_s: float, x_m: float) -> None:
+        """Put the pending law in place at ``time_s``; a new maneuver's reference starts at ``x_m``."""
         scenario, target, new_maneuver = self._pending
         self._pending = None
         law = self._law
-        start, start_time = (law.target, time_s) if new_maneuver else (law.start, law.start_time_s)
+        if new_maneuver:
+            start, start_time, reference_start_m = law.target, time_s, x_m
+        else:
+            start, start_time, reference_start_m = law.start, law.start_time_s, law.reference_start_m
         self._law = _Law(scenario, start, target, start_time,
-                         build_controller(scenario, self._model, start, target, start_time))
+                         build_controller(scenario, self._model, start, target, start_time,
+                                          reference_start_m), reference_start_m)
         if new_maneuver:
             self._failure = None
             self._divergence_m = None
@@ -248,7 +255,7 @@ class ControllerNode(EdtNode):
             return
         time_s = msg.step * self._law.scenario.control_period_s
         if self._pending is not None:
-            self._install(time_s)
+            self._install(time_s, msg.x_m)
         if self._failure is not None:
             self.diagnostics.count("states_ignored_after_failure")
             return
