@@ -94,3 +94,11 @@ def test_build_actuator_ideal_and_clamped_start() -> None:
     scenario = Scenario(actuator="potentiometer", potentiometer=PotentiometerConfig(min_ohm=20.0))
     narrow = build_actuator(scenario, 10.0)
     assert narrow.applied_ohm == 20.0
+
+def test_reference_of_a_maneuver_begun_away_from_the_start_starts_where_a_is(equilibria, model) -> None:
+    start, target = equilibria.get(10.0, 3), equilibria.get(50.0, 3)
+    begun_at_s, x_now_m = 5000.0, start.x_m - 700.0
+    law = build_controller(Scenario(controller="fl"), model, start, target, begun_at_s, x_now_m)
+    assert law.reference(begun_at_s).x_m == x_now_m
+    assert law.reference(begun_at_s).x_dot_m_s == 0.0
+    assert law.reference(begun_at_s + 30000.0).x_m == pytest.approx(target.x_m, abs=1e-9)
