@@ -332,7 +332,8 @@ def test_fuzz_plant_node(ros) -> None:
     probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
     probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
     publisher = probe.publisher(ACTUATOR_STATE_TOPIC, ActuatorState)
-    node = ros.processes.start_node("plant_node", extra=NODE_ARGS[2:])
+    # no lockstep timeout: a slow burst must not let the plant step on its own
+    node = ros.processes.start_node("plant_node", extra=(*NODE_ARGS[2:], "-p", "lockstep_timeout_s:=0.0"))
     wait_until(lambda: len(outputs) >= 1, START_TIMEOUT_S, "the plant's state 0", ros.processes)
 
     oracle = fuzz(ros, probe, PLANT, plant_message, plant_verdict, outputs, lambda o: len(o.accepted) + 1,

@@ -15,6 +15,7 @@ plant_node:
     clock_max_rate_hz: 100.0             # at most this many /clock per wall second (0: every step) [Hz]
     near_straight_tension_ratio: 0.9     # status NEAR_STRAIGHT above this fraction of yield load
     near_zero_current_a: 1.0e-06         # status NEAR_ZERO_CURRENT below this |I| [A]
+    lockstep_timeout_s: 5.0              # lockstep: advance with the last applied value after this wall time [s]
     max_applied_res_u_ohm: 1.0e+06       # larger applied Res_u is refused as out of range [ohm]
     diagnostics_period_s: 1.0            # [s] wall time
     # Physical parameters of the tether system (read-only; defaults: the paper, Sec. III and Appendix)

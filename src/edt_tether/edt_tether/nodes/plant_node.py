@@ -102,6 +102,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("near_straight_tension_ratio", float, "status NEAR_STRAIGHT above this fraction of "
               "the tether's yield load", low=0.0, high=1.0),
     ParamSpec("near_zero_current_a", float, "status NEAR_ZERO_CURRENT below this |I|", "A", 0.0, 1.0e3),
+    ParamSpec("lockstep_timeout_s", float, "lockstep: wall time to wait for the actuator state of "
+              "the current step before advancing with the last applied value (counted as "
+              "lockstep_timeouts); 0 waits for ever", "s", 0.0, 3600.0),
     ParamSpec("max_applied_res_u_ohm", float, "an ActuatorState applying more is refused as out of "
               "range (default: the laws' open-circuit command)", "ohm", 1.0, 1.0e12),
     DIAGNOSTICS_SPEC,
@@ -135,7 +138,7 @@ class PlantNode(EdtNode):
         self._applied_ohm = start.res_u_ohm
         self._applied_step = -1
         self._phase = "waiting"
-        self._started_wall = 0.0
+        self._started_wall = self._last_step_wall = 0.0
         self._anchor = (0.0, 0)
         self._last_clock_wall = -math.inf
         self._matched_wall = 0.0
@@ -240,6 +243,7 @@ class PlantNode(EdtNode):
                 self._advance()
 
     def _advance(self) -> None:
+        self._last_step_wall = time.monotonic()
         time_s = self._step * self._period
         if self._applied_step != self._step:
             self.diagnostics.count("late_steps")
@@ -257,7 +261,7 @@ class PlantNode(EdtNode):
         # Realtime primes the loop: its clock starts once step 0 has gone round, so that a
         # link still matching cannot cost the first steps (a late reader keeps only its newest 10).
         self._phase = "running" if self._lockstep else "priming"
-        self._started_wall = time.monotonic()
+        self._started_wall = self._last_step_wall = time.monotonic()
         self._anchor = (self._started_wall, 0)
         self.get_logger().info("loop matched: stepping" if self._lockstep else
                                "loop matched: waiting for step 0 to go round the loop")
@@ -295,6 +299,19 @@ class PlantNode(EdtNode):
         elif self._phase == "matched" and (
                 time.monotonic() - self._matched_wall >= self.params.values["start_delay_s"]):
             self._start()
+        elif self._phase == "running" and self._lockstep:
+            timeout_s = self.params.values["lockstep_timeout_s"]
+            if timeout_s > 0.0 and time.monotonic() - self._last_step_wall >= timeout_s:
+                # the actuator state of this step is lost (dropped, refused, actuator gone):
+                # go on with the last applied value rather than hang; _advance counts a late step
+                self.diagnostics.count("lockstep_timeouts")
+                self.diagnostics.warn(f"no actuator state for step {self._step} within {timeout_s:g} s: "
+                                      f"advancing with {self._applied_ohm:g} ohm of step "
+                                      f"{self._applied_step}")
+                if self._step == self._final_step:
+                    self._finish()
+                else:
+                    self._advance()
         elif self._phase == "running" and not self._lockstep:
             now = time.monotonic()
             deadline = self._deadline()
