@@ -7,9 +7,9 @@ quadrant 3, 10 s period) holding the 10 ohm equilibrium, at ``--real-time-factor
 is the plant's one observer and flies the Fig. 8 maneuver back and forth through the
 controller's /maneuver action: 10 -> 50 ohm, then 50 -> 10 ohm, ... (30,000 s reference +
 30,000 s settle: one goal per 60 s of wall time at the default factor; each goal solves a new
-equilibrium and reference), the next goal once the previous one has its result. (A goal starts
-its reference at the previous target: sent before that target is reached, it starts with a
-reference jump; see /tmp/brief/ros_bugs.md 10:05. Hence the hold, not the scenario's maneuver.)
+equilibrium and reference), the next goal once the previous one has its result. The run starts
+by holding the 10 ohm equilibrium so that every goal begins near an equilibrium, as the paper's
+maneuvers do.
 
 Sampled every ``--sample-s`` wall seconds: each node's VmRSS (/proc/PID/status). Measured for
 every step: the loop latency, wall time from this process receiving TetherState k to receiving
