@@ -3,4 +3,4 @@
 set -e
 command=${1:?"name a program: plant_node, controller_node, actuator_node or edt"}
 shift
-exec "/opt/edt/.venv/bin/$command" "$@"
+exec "$(dirname "$0")/../.venv/bin/$command" "$@"
