@@ -318,6 +318,19 @@ class RosTestBed:
         return self.processes.stop_all()
 
 
+def stand_in_for_plant_peers(probe: RosProbe) -> tuple[list[Any], Any]:
+    """Make ``probe`` the rest of a lone plant's loop: state reader, command writer and reader,
+    actuator-state writer and reader (the plant steps once it sees them all).
+
+    Returns the recorded TetherStates and the ActuatorState publisher.
+    """
+    states = probe.record(TETHER_STATE_TOPIC, TetherState)
+    probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
+    probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
+    probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
+    return states, probe.publisher(ACTUATOR_STATE_TOPIC, ActuatorState)
+
+
 @dataclass
 class Loop:
     """The three nodes of one run and the probe recording the loop's topics."""

@@ -29,7 +29,7 @@ from edt_tether.tools.inject import float_fields
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from rcl_interfaces.msg import ParameterType
-from system_harness import START_TIMEOUT_S, RosProbe, RosTestBed, wait_until
+from system_harness import START_TIMEOUT_S, RosProbe, RosTestBed, stand_in_for_plant_peers, wait_until
 
 PERIOD_S = 10.0
 PERIOD_NS = 10_000_000_000
@@ -325,13 +325,7 @@ def test_fuzz_controller_node(ros) -> None:
 
 def test_fuzz_plant_node(ros) -> None:
     probe = ros.probe()
-    # The probe is the rest of the loop: state reader, command writer and reader, actuator-state
-    # writer and reader (the plant steps once it sees them all).
-    outputs = probe.record(TETHER_STATE_TOPIC, TetherState)
-    probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
-    probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
-    probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
-    publisher = probe.publisher(ACTUATOR_STATE_TOPIC, ActuatorState)
+    outputs, publisher = stand_in_for_plant_peers(probe)
     # no lockstep timeout: a slow burst must not let the plant step on its own
     node = ros.processes.start_node("plant_node", extra=(*NODE_ARGS[2:], "-p", "lockstep_timeout_s:=0.0"))
     wait_until(lambda: len(outputs) >= 1, START_TIMEOUT_S, "the plant's state 0", ros.processes)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
+from edt_interfaces.msg import ActuatorState
 from edt_tether.model.plant import TetherPlant
-from edt_tether.nodes.common import ACTUATOR_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, TETHER_STATE_TOPIC
 from edt_tether.scenario import Scenario, build
-from system_harness import START_TIMEOUT_S, wait_until
+from system_harness import START_TIMEOUT_S, stand_in_for_plant_peers, wait_until
 
 TIMEOUT_S = 0.3
 #: Three periods after step 0: states 1, 2, 3 come from timeouts only.
@@ -16,11 +15,7 @@ DURATION_S = 30.0
 def test_plant_advances_with_the_last_applied_value_when_the_actuator_is_silent(ros) -> None:
     probe = ros.probe()
     # The probe is the rest of the loop; it answers step 0 only, then stays silent.
-    states = probe.record(TETHER_STATE_TOPIC, TetherState)
-    probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
-    probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
-    probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
-    actuator = probe.publisher(ACTUATOR_STATE_TOPIC, ActuatorState)
+    states, actuator = stand_in_for_plant_peers(probe)
     diagnostics = probe.watch_diagnostics()
     ros.processes.start_node("plant_node", extra=(
         "-p", f"lockstep_timeout_s:={TIMEOUT_S}", "-p", f"duration_s:={DURATION_S}",
