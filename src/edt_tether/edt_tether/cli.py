@@ -51,7 +51,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def _finite(name: str, positive: bool = False, non_negative: bool = False):
+def finite_number(name: str, positive: bool = False, non_negative: bool = False,
+                  high: float | None = None, unit: str = ""):
+    """An argparse ``type`` for a finite float; errors say what is allowed (``unit`` appended).
+
+    ``high`` bounds the value to [0, high] (the message then gives that range).
+    """
+    suffix = f" {unit}" if unit else ""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -59,10 +66,12 @@ def _finite(name: str, positive: bool = False, non_negative: bool = False):
             raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if high is not None and not 0.0 <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in [0, {high:g}]{suffix}, got {text}")
         if positive and value <= 0.0:
-            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+            raise argparse.ArgumentTypeError(f"must be > 0{suffix}, got {text}")
         if non_negative and value < 0.0:
-            raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+            raise argparse.ArgumentTypeError(f"must be >= 0{suffix}, got {text}")
         return value
     parse.__name__ = name
     return parse
@@ -181,38 +190,38 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     eq = sub.add_parser("equilibria", help="relative equilibria for a control resistance (Sec. III)")
-    eq.add_argument("--res-u", type=_finite("--res-u", non_negative=True), required=True,
+    eq.add_argument("--res-u", type=finite_number("--res-u", non_negative=True), required=True,
                     metavar="OHM", help="control resistance Res_u (ohm, >= 0)")
-    eq.add_argument("--mass", type=_finite("--mass", positive=True), default=30.0, metavar="KG",
+    eq.add_argument("--mass", type=finite_number("--mass", positive=True), default=30.0, metavar="KG",
                     help="subsatellite mass m_A (kg, > 0; default 30)")
     eq.add_argument("--json", action="store_true", help="machine-readable output")
     eq.set_defaults(handler=_equilibria)
 
     sim = sub.add_parser("simulate", help="closed-loop run offline (Secs. IV-V)")
     sim.add_argument("--controller", choices=("linear", "fl", "hybrid"), default="fl")
-    sim.add_argument("--from-res-u", type=_finite("--from-res-u", non_negative=True), default=10.0,
+    sim.add_argument("--from-res-u", type=finite_number("--from-res-u", non_negative=True), default=10.0,
                      metavar="OHM", help="start at this Res_u's equilibrium (default 10)")
-    sim.add_argument("--to-res-u", type=_finite("--to-res-u", non_negative=True), default=50.0,
+    sim.add_argument("--to-res-u", type=finite_number("--to-res-u", non_negative=True), default=50.0,
                      metavar="OHM", help="target equilibrium's Res_u (default 50)")
     sim.add_argument("--quadrant", type=int, choices=(3, 4), default=3)
     sim.add_argument("--to-quadrant", type=int, choices=(3, 4), default=None,
                      help="target quadrant if different (cross-quadrant maneuver)")
-    sim.add_argument("--maneuver-time", type=_finite("--maneuver-time", positive=True),
+    sim.add_argument("--maneuver-time", type=finite_number("--maneuver-time", positive=True),
                      default=30000.0, metavar="S", help="duration of x_Ad(t) (s, default 30000)")
-    sim.add_argument("--duration", type=_finite("--duration", positive=True), default=None,
+    sim.add_argument("--duration", type=finite_number("--duration", positive=True), default=None,
                      metavar="S", help="simulated time (s, default maneuver time + 30000)")
-    sim.add_argument("--initial-offset", type=_finite("--initial-offset"), nargs=2,
+    sim.add_argument("--initial-offset", type=finite_number("--initial-offset"), nargs=2,
                      default=(0.0, 0.0), metavar=("DX", "DY"), help="offset from the start (m)")
-    sim.add_argument("--poles", type=_finite("--poles"), nargs=4, default=None,
+    sim.add_argument("--poles", type=finite_number("--poles"), nargs=4, default=None,
                      metavar="P", help="closed-loop poles of the linear law (1/s)")
-    sim.add_argument("--k1", type=_finite("--k1", positive=True), default=None,
+    sim.add_argument("--k1", type=finite_number("--k1", positive=True), default=None,
                      help="K1 of Eq. (32) (1/s)")
-    sim.add_argument("--k2", type=_finite("--k2", positive=True), default=None,
+    sim.add_argument("--k2", type=finite_number("--k2", positive=True), default=None,
                      help="K2 of Eq. (32) (1/s^2)")
     sim.add_argument("--actuator", choices=("ideal", "potentiometer"), default="ideal")
-    sim.add_argument("--control-period", type=_finite("--control-period", positive=True),
+    sim.add_argument("--control-period", type=finite_number("--control-period", positive=True),
                      default=10.0, metavar="S")
-    sim.add_argument("--mass", type=_finite("--mass", positive=True), default=30.0, metavar="KG")
+    sim.add_argument("--mass", type=finite_number("--mass", positive=True), default=30.0, metavar="KG")
     sim.add_argument("--json", action="store_true")
     sim.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
     sim.set_defaults(handler=_simulate)

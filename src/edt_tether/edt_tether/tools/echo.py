@@ -134,18 +134,8 @@ def _count(text: str) -> int:
     return value
 
 
-def _timeout(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    from edt_tether.cli import _Parser
+    from edt_tether.cli import _Parser, finite_number
 
     parser = _Parser(prog="edt echo", description="Print the messages of a topic (any type on the graph "
                      "of this ROS_DOMAIN_ID) as YAML, or as CSV with --csv.")
@@ -155,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     amount.add_argument("--count", type=_count, default=None, metavar="N", help="print N messages and exit")
     parser.add_argument("--csv", action="store_true", help="a header of flattened field names, then one "
                         "row per message")
-    parser.add_argument("--timeout", type=_timeout, default=None, metavar="S",
+    parser.add_argument("--timeout", type=finite_number("--timeout", positive=True, unit="s"),
+                        default=None, metavar="S",
                         help="exit with status 4 if the topic has no publisher after S seconds "
                         f"(default {DEFAULT_TOPIC_TIMEOUT_S:g}) or, with --once/--count, if the messages "
                         "have not all arrived after S seconds (default: no limit)")

@@ -213,25 +213,12 @@ def format_topics(topics: Sequence[TopicInfo], verbose: bool = False) -> list[st
     return lines
 
 
-def _seconds(name: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
-        if not 0.0 <= value <= 86400.0:
-            raise argparse.ArgumentTypeError(f"must be in [0, 86400] s, got {text}")
-        return value
-    parse.__name__ = name
-    return parse
-
-
 def _unnamed(topics: Sequence[TopicInfo]) -> bool:
     return any(UNKNOWN_NODE in e.node for t in topics for e in (*t.publishers, *t.subscribers))
 
 
 def topics_parser() -> argparse.ArgumentParser:
-    from edt_tether.cli import _Parser
+    from edt_tether.cli import _Parser, finite_number
 
     parser = _Parser(prog="edt topics", description="List the topics of the ROS graph (this ROS_DOMAIN_ID) "
                      "with their types, publishers and subscribers.")
@@ -239,7 +226,8 @@ def topics_parser() -> argparse.ArgumentParser:
                         help="also each publisher's and subscriber's node and QoS")
     parser.add_argument("--include-hidden", action="store_true", help="also topics with a name part "
                         "starting with '_' (e.g. action internals)")
-    parser.add_argument("--wait", type=_seconds("--wait"), default=1.0, metavar="S",
+    parser.add_argument("--wait", type=finite_number("--wait", high=86400.0, unit="s"),
+                        default=1.0, metavar="S",
                         help="listen to discovery this long before listing (default 1 s)")
     return parser
 
