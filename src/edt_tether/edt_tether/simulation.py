@@ -87,7 +87,8 @@ class SimulationResult:
             "y_peak_to_peak_after_maneuver_m": float(np.ptp(y_after)) if len(y_after) else None,
             "res_total_min_ohm": float(applied_total.min()),
             "res_total_max_ohm": float(applied_total.max()),
-            "res_u_commanded_min_ohm": float(min(self.res_u_commanded_ohm)),
+            # nanmin: a ROS run with faults records the steps without a command as NaN
+            "res_u_commanded_min_ohm": float(np.nanmin(self.res_u_commanded_ohm)),
             "infeasible_command_count": int(infeasible),
             "wall_time_s": self.wall_time_s,
             "controller": scenario.controller,

@@ -40,7 +40,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +50,14 @@ from edt_tether.control.base import ControlMode, ControlOutput
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario, ScenarioSetup, build
 from edt_tether.simulation import SimulationResult
+from edt_tether.tools.faults import (
+    POLICIES,
+    RESPAWNABLE,
+    InjectFault,
+    LaunchPlan,
+    parse_kill,
+    plan_from_dict,
+)
 
 NODE_NAMES = ("plant_node", "controller_node", "actuator_node")
 MODES = ("lockstep", "realtime")
@@ -95,6 +103,8 @@ class NodeProcess:
     name: str
     popen: subprocess.Popen
     log_path: Path
+    command: list[str] = field(default_factory=list)
+    respawns: int = 0
 
     @property
     def returncode(self) -> int | None:
@@ -120,6 +130,8 @@ class LaunchOutcome:
     node_exit_codes: dict[str, int | None]
     log_dir: Path
     notes: list[str] = field(default_factory=list)
+    events: list[str] = field(default_factory=list)
+    """What the supervision did, in order: kills, exits, respawns (with sim time and wall time)."""
 
     @property
     def exit_code(self) -> int:
@@ -129,13 +141,21 @@ class LaunchOutcome:
 def load_scenario(path: str | os.PathLike | None) -> Scenario:
     """The scenario in a YAML file of :meth:`Scenario.from_dict` keys (None: the default).
 
+    A ``launch:`` mapping (:mod:`edt_tether.tools.faults`) is not part of the scenario and is
+    ignored here; :func:`load_launch_file` reads both.
+
     Raises
     ------
     ParameterError
         Naming the file and the key, if the file is unreadable or a value is invalid.
     """
+    return load_launch_file(path)[0]
+
+
+def load_launch_file(path: str | os.PathLike | None) -> tuple[Scenario, LaunchPlan]:
+    """The scenario and the ``launch:`` plan of a scenario file (None: both defaults)."""
     if path is None:
-        return Scenario()
+        return Scenario(), LaunchPlan()
     try:
         document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as error:
@@ -144,8 +164,9 @@ def load_scenario(path: str | os.PathLike | None) -> Scenario:
         document = {}
     if not isinstance(document, dict):
         raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    launch = document.pop("launch", None)
     try:
-        return Scenario.from_dict(document)
+        return Scenario.from_dict(document), plan_from_dict(launch)
     except (ParameterError, TypeError, ValueError) as error:
         raise ParameterError(f"scenario file {path}: {error}") from None
 
@@ -224,21 +245,37 @@ def _die_with_parent() -> None:
 def start_node(node_name: str, params_file: str | os.PathLike | None, env: Mapping[str, str],
                log_dir: str | os.PathLike, extra_args: Sequence[str] = ()) -> NodeProcess:
     """Start one node; its stdout and stderr go to ``<log_dir>/<node>.log``."""
-    log_path = Path(log_dir) / f"{node_name}.log"
+    return start_process(node_name, node_command(node_name, params_file, extra_args), env, log_dir)
+
+
+def start_process(name: str, command: Sequence[str], env: Mapping[str, str], log_dir: str | os.PathLike,
+                  log_name: str | None = None) -> NodeProcess:
+    """Start ``command`` as ``name``; its stdout and stderr go to ``<log_dir>/<log_name or name>.log``."""
+    log_path = Path(log_dir) / f"{log_name or name}.log"
     with open(log_path, "wb") as log:
-        popen = subprocess.Popen(node_command(node_name, params_file, extra_args), env=dict(env),
-                                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                 start_new_session=True, preexec_fn=_die_with_parent)
-    return NodeProcess(node_name, popen, log_path)
+        popen = subprocess.Popen(list(command), env=dict(env), stdin=subprocess.DEVNULL, stdout=log,
+                                 stderr=subprocess.STDOUT, start_new_session=True,
+                                 preexec_fn=_die_with_parent)
+    return NodeProcess(name, popen, log_path, list(command))
+
+
+def respawn(process: NodeProcess, env: Mapping[str, str], log_dir: str | os.PathLike) -> NodeProcess:
+    """The same command again; the new output goes to ``<name>.respawn<N>.log``."""
+    count = process.respawns + 1
+    new = start_process(process.name, process.command, env, log_dir, f"{process.name}.respawn{count}")
+    new.respawns = count
+    return new
 
 
 def start_nodes(params_files: Mapping[str, str | os.PathLike], env: Mapping[str, str],
-                log_dir: str | os.PathLike) -> list[NodeProcess]:
-    """Start every node of ``params_files`` (node name -> parameter file)."""
+                log_dir: str | os.PathLike, extra_args: Mapping[str, Sequence[str]] | None = None
+                ) -> list[NodeProcess]:
+    """Start every node of ``params_files`` (node name -> parameter file), each with its
+    ``extra_args`` (``--ros-args`` arguments such as remaps)."""
     processes: list[NodeProcess] = []
     try:
         for node_name, path in params_files.items():
-            processes.append(start_node(node_name, path, env, log_dir))
+            processes.append(start_node(node_name, path, env, log_dir, (extra_args or {}).get(node_name, ())))
     except BaseException:
         stop_nodes(processes)
         raise
@@ -274,7 +311,7 @@ def stop_nodes(processes: Sequence[NodeProcess], sigint_timeout_s: float = 5.0,
 class _Observer:
     """The launcher's node: collects the loop's messages by step, and the nodes' diagnostics."""
 
-    def __init__(self, context: Any) -> None:
+    def __init__(self, context: Any, state_topic: str | None = None) -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
         from rclpy.node import Node
@@ -292,16 +329,20 @@ class _Observer:
         self.node = Node("edt_launcher", context=context, start_parameter_services=False,
                          enable_rosout=False)
         self.states: dict[int, tuple[float, float, float, float]] = {}
+        #: Res_u the plant integrated over the step before (TetherState.res_u_ohm), by step.
+        self.state_res_u: dict[int, float] = {}
         self.commands: dict[int, tuple[float, int, float, float]] = {}
         self.applied: dict[int, float] = {}
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.errors: dict[str, str] = {}
         self.first_state_wall: float | None = None
+        self.newest_step = -1
         self.last_applied_wall = 0.0
         self.last_receipt_wall = 0.0
         self._error_level = DiagnosticStatus.ERROR
         self.subscriptions = [
-            self.node.create_subscription(TetherState, TETHER_STATE_TOPIC, self._on_state, OBSERVER_QOS),
+            self.node.create_subscription(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state,
+                                          OBSERVER_QOS),
             self.node.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self._on_command,
                                           OBSERVER_QOS),
             self.node.create_subscription(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator,
@@ -315,6 +356,8 @@ class _Observer:
         if self.first_state_wall is None:
             self.first_state_wall = self.last_receipt_wall
         self.states[msg.step] = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
+        self.state_res_u[msg.step] = msg.res_u_ohm
+        self.newest_step = max(self.newest_step, msg.step)
 
     def _on_command(self, msg: Any) -> None:
         self.last_receipt_wall = time.perf_counter()
@@ -350,9 +393,12 @@ class _Observer:
     def reported_step(self, node_name: str, key: str) -> int:
         return self.counter(node_name, key, -1)
 
+    def plant_finished(self) -> bool:
+        return self.diagnostics.get("plant_node", {}).get("phase") == "finished"
+
 
 def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
-                 contiguous: bool) -> tuple[SimulationResult, int, int | None]:
+                 contiguous: bool, fill_gaps: bool = False) -> tuple[SimulationResult, int, int | None]:
     """The :class:`SimulationResult` of the received samples, the number of missing steps and
     the first of them.
 
@@ -360,23 +406,38 @@ def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
     ``contiguous`` (lockstep) the record stops at the first incomplete step, as simulate()
     stops at its failure; otherwise (realtime, where a node that falls behind skips steps)
     every complete step is recorded. The step whose state made a node fail has no command and
-    does not count as missing.
+    does not count as missing. With ``fill_gaps`` (a run with faults) a step whose state
+    arrived but whose command or actuator state did not is recorded too, with a NaN command
+    and reference (a gap in the plot); it still counts as missing. In such a run the applied
+    value of every step is the one the plant reports it integrated (the next state's
+    ``res_u_ohm``): after a lost step an actuator state can arrive for a step the plant has
+    already left, and it did not act on that step.
     """
     scenario = setup.scenario
     result = SimulationResult(setup)
     period = scenario.control_period_s
     newest = max(observer.states, default=-1)
     first_missing = None
+    gaps = 0
+    held_ohm = setup.start.res_u_ohm
+    gap_command = ControlOutput(math.nan, ControlMode.HOLD, math.nan, math.nan)
     for step in range(newest + 1):
+        if fill_gaps:
+            held_ohm = observer.state_res_u.get(step + 1, observer.applied.get(step, held_ohm))
         if not (step in observer.states and step in observer.commands and step in observer.applied):
             first_missing = step if first_missing is None else first_missing
+            if fill_gaps and step in observer.states:
+                result.record(step * period, observer.states[step], gap_command, held_ohm)
+                gaps += 1
+                continue
             if contiguous:
                 break
             continue
         res_u, mode, x_ref, x_ref_dot = observer.commands[step]
+        applied_ohm = held_ohm if fill_gaps else observer.applied[step]
         result.record(step * period, observer.states[step],
-                      ControlOutput(res_u, ControlMode(mode), x_ref, x_ref_dot), observer.applied[step])
-    missing = newest + 1 - len(result.time_s) - (failure is not None)
+                      ControlOutput(res_u, ControlMode(mode), x_ref, x_ref_dot), applied_ohm)
+    missing = newest + 1 - len(result.time_s) + gaps - (failure is not None)
     result.failure = failure
     controller_infeasible = observer.counter("controller_node", "infeasible_commands")
     actuator_infeasible = observer.counter("actuator_node", "infeasible_commands")
@@ -399,7 +460,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                startup_timeout_s: float = STARTUP_TIMEOUT_S,
                parameter_overrides: Mapping[str, Mapping[str, Any]] | None = None,
                progress: bool = False, record_path: str | os.PathLike | None = None,
-               live_status: bool = False) -> LaunchOutcome:
+               live_status: bool = False, plan: LaunchPlan | None = None) -> LaunchOutcome:
     """Run ``scenario`` on the three nodes; see the module docstring.
 
     Parameters
@@ -422,6 +483,10 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     record_path : also record the loop topics, /clock and /diagnostics to this MCAP file
         (:class:`edt_tether.tools.record.Recorder` on the observer's node; the plant waits for
         its subscriptions too). The file is finished before this returns, also on errors.
+    plan : supervision policy, node parameters and scheduled faults
+        (:class:`~edt_tether.tools.faults.LaunchPlan`, the ``launch:`` mapping of a scenario
+        file); default: stop on any node exit, no faults. Its ``parameters`` apply before
+        ``parameter_overrides``.
 
     Returns
     -------
@@ -446,10 +511,12 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     # A scenario with no equilibrium fails here, before any process starts.
     setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario or Scenario())
     scenario = setup.scenario
+    plan = plan or LaunchPlan()
     parameters = node_parameters(scenario, mode, real_time_factor,
                                  observer_count=1 if record_path is None else 2)
-    for node_name, values in (parameter_overrides or {}).items():
-        parameters[node_name].update(values)
+    for overrides in (plan.parameters, parameter_overrides or {}):
+        for node_name, values in overrides.items():
+            parameters[node_name].update(values)
     if log_dir is None:
         parent = os.environ.get("ROS_LOG_DIR") or None
         if parent is not None:
@@ -469,23 +536,66 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     rclpy.init(context=context, domain_id=int(env.get("ROS_DOMAIN_ID", "0") or 0),
                signal_handler_options=SignalHandlerOptions.NO)
     processes: list[NodeProcess] = []
+    injectors: list[NodeProcess] = []
+    events: list[str] = []
+    kills = sorted(plan.kills, key=lambda fault: fault.at_s)
+    kill_steps = [math.ceil(fault.at_s / scenario.control_period_s - 1e-9) for fault in kills]
+    killed: dict[str, float] = {}
     recorder = None
     try:
-        observer = _Observer(context)
+        observer = _Observer(context, plan.observed_topic("/edt/tether_state"))
         if record_path is not None:
-            recorder = _start_recorder(observer.node, record_path)
+            recorder = _start_recorder(observer.node, record_path, plan)
         executor = make_executor(context)
         executor.add_node(observer.node)
-        processes = start_nodes(write_params_files(parameters, log_dir), env, log_dir)
-        say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes)}; logs in {log_dir}")
+        injectors = [start_injector(fault, env, log_dir) for fault in plan.injections]
+        processes = start_nodes(write_params_files(parameters, log_dir), env, log_dir,
+                                {name: plan.remaps(name) for name in NODE_NAMES})
+        say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes + injectors)}; "
+            f"logs in {log_dir}")
 
-        def check_processes() -> None:
-            for process in processes:
+        def event(text: str) -> None:
+            sim_s = max(observer.newest_step, 0) * scenario.control_period_s
+            events.append(f"t = {sim_s:g} s (wall {time.monotonic() - started:.1f} s): {text}")
+            say(text)
+
+        def fire_due_kills() -> None:
+            """Kills whose sim time the newest state has reached (checked after every callback)."""
+            while kills and observer.newest_step >= kill_steps[0]:
+                fault = kills.pop(0)
+                kill_steps.pop(0)
+                for process in processes:
+                    if process.name == fault.node and process.returncode is None:
+                        os.killpg(process.popen.pid, fault.signum)
+                        killed[fault.node] = fault.at_s
+                        event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
+                              f"as scheduled for t = {fault.at_s:g} s")
+
+        def supervise() -> None:
+            """Report exits; respawn or stop (``plan.on_node_exit``)."""
+            for process in injectors:
+                if process.returncode is not None:
+                    raise LaunchError(f"{process.name} exited early with {_status_text(process.returncode)}"
+                                      f"{_tail(process)}", EXIT_NODE_DIED)
+            for index, process in enumerate(processes):
                 code = process.returncode
-                if code is not None:
-                    tail = process.log_tail(3).replace("\n", " | ")
-                    raise LaunchError(f"{process.name} exited early with {_status_text(code)}"
-                                      + (f": {tail}" if tail else ""), EXIT_NODE_DIED)
+                if code is None:
+                    continue
+                why = (f" (killed as scheduled for t = {killed.pop(process.name):g} s)"
+                       if process.name in killed else "")
+                text = f"{process.name} exited with {_status_text(code)}{why}"
+                if (plan.on_node_exit == "respawn" and process.name in RESPAWNABLE
+                        and process.respawns < plan.max_respawns):
+                    processes[index] = respawn(process, env, log_dir)
+                    event(f"{text}; respawned ({processes[index].respawns} of {plan.max_respawns}, "
+                          f"pid {processes[index].popen.pid})")
+                    continue
+                event(text)
+                policy = ("respawn limit reached" if plan.on_node_exit == "respawn"
+                          and process.name in RESPAWNABLE else f"on_node_exit: {plan.on_node_exit}"
+                          if process.name in RESPAWNABLE else "the plant is never respawned")
+                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
+                                  f"[{policy}]{_tail(process)}", EXIT_NODE_DIED)
 
         matched = False
         failure: str | None = None
@@ -493,10 +603,12 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         last_poll = last_status = 0.0
         while True:
             executor.spin_once(timeout_sec=0.05)
+            if kills:
+                fire_due_kills()
             now = time.monotonic()
             if now - last_poll >= 0.1:
                 last_poll = now
-                check_processes()
+                supervise()
                 if not matched:
                     unmatched = observer.unmatched_topics()
                     if not unmatched:
@@ -515,7 +627,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 node_name, failure = next(iter(observer.errors.items()))
                 failure_wall = now
                 say(f"{node_name} reported: {failure}")
-            if final_step in observer.applied:
+            if final_step in observer.applied or (final_step in observer.states
+                                                   and observer.plant_finished()):
                 break
             if failure is not None and now - failure_wall >= FAILURE_GRACE_S:
                 break
@@ -536,13 +649,14 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                                  "infeasible_command_count may be low")
                 break
             executor.spin_once(timeout_sec=0.01)
-        check_processes()
+        supervise()
     finally:
         if recorder is not None:
             recorder.stop()
-        codes = stop_nodes(processes)
+        codes = stop_nodes(processes + injectors)
         rclpy.try_shutdown(context=context)
-    result, missing, first = _fill_result(observer, setup, failure, contiguous=mode == "lockstep")
+    result, missing, first = _fill_result(observer, setup, failure, contiguous=mode == "lockstep",
+                                          fill_gaps=plan.faulty)
     if missing:
         lacking = [name for name, samples in (("TetherState", observer.states),
                                               ("ResistanceCommand", observer.commands),
@@ -557,8 +671,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     if result.time_s and law_min_ohm is not None and law_min_ohm < summary["res_u_commanded_min_ohm"]:
         summary["res_u_commanded_min_ohm"] = law_min_ohm
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
-    summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing)
-    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes)
+    summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events)
+    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
 
 
 def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
@@ -577,7 +691,7 @@ def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
             f"Res {res_total:8.2f} ohm ")
 
 
-def _start_recorder(node: Any, path: str | os.PathLike) -> Any:
+def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan) -> Any:
     """A started :class:`~edt_tether.tools.record.Recorder` of the run's topics on ``node``."""
     from edt_tether.nodes.common import (
         ACTUATOR_STATE_TOPIC,
@@ -588,10 +702,29 @@ def _start_recorder(node: Any, path: str | os.PathLike) -> Any:
     )
     from edt_tether.tools.record import Recorder
 
+    raw = tuple(fault.raw_topic for fault in plan.injections)
     recorder = Recorder(node, path, (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC,
-                                     CLOCK_TOPIC, DIAGNOSTICS_TOPIC))
+                                     CLOCK_TOPIC, DIAGNOSTICS_TOPIC, *raw))
     recorder.start()
     return recorder
+
+
+def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os.PathLike) -> NodeProcess:
+    """``edt inject`` for ``fault``, in its own namespace, parameters from ``inject_<topic>.params.yaml``."""
+    from edt_tether.nodes.params import nest
+
+    name = "inject" + fault.topic.replace("/edt", "", 1).replace("/", "_")
+    path = Path(log_dir) / f"{name}.params.yaml"
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(fault.node_parameters())}},
+                                   sort_keys=False), encoding="utf-8")
+    command = [sys.executable, "-m", "edt_tether.tools.inject", "--ros-args", "-r",
+               f"__ns:={fault.namespace}", "--params-file", str(path)]
+    return start_process(f"{name} (edt inject on {fault.topic})", command, env, log_dir, name)
+
+
+def _tail(process: NodeProcess) -> str:
+    tail = process.log_tail(3).replace("\n", " | ")
+    return f": {tail}" if tail else ""
 
 
 def _status_text(code: int) -> str:
@@ -647,6 +780,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"stop after this wall time (default {DEFAULT_TIMEOUT_S:g} s)")
     parser.add_argument("--log-dir", metavar="DIR",
                         help="parameter files and node logs (default: a new temporary directory)")
+    parser.add_argument("--on-node-exit", choices=POLICIES, default=None,
+                        help="when the controller or actuator exits: stop the run (exit 3) or respawn "
+                        "it (default: the scenario file's launch.on_node_exit, else stop)")
+    parser.add_argument("--max-respawns", type=int, default=None, metavar="N",
+                        help="respawns per node before the run stops (default: launch.max_respawns, else 3)")
+    parser.add_argument("--kill", action="append", default=[], metavar="NODE@SIM_TIME[:SIGNAL]",
+                        help="kill a node once the run reaches a sim time, e.g. controller_node@10000 "
+                        "(repeatable; adds to the scenario file's launch.faults)")
     return parser
 
 
@@ -676,14 +817,18 @@ def _main(argv: list[str] | None) -> int:
     if not (math.isfinite(args.timeout) and args.timeout > 0.0):
         parser.error(f"argument --timeout: {args.timeout!r} must be > 0")
     try:
-        setup = build(load_scenario(args.scenario))
+        scenario, plan = load_launch_file(args.scenario)
+        plan = replace(plan, kills=plan.kills + tuple(parse_kill(text) for text in args.kill),
+                       on_node_exit=args.on_node_exit or plan.on_node_exit,
+                       max_respawns=plan.max_respawns if args.max_respawns is None else args.max_respawns)
+        setup = build(scenario)
     except ParameterError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     try:
         outcome = run_launch(setup, args.mode, args.real_time_factor, args.timeout,
                              log_dir=args.log_dir, progress=not args.json, record_path=args.record,
-                             live_status=sys.stderr.isatty())
+                             live_status=sys.stderr.isatty(), plan=plan)
     except LaunchError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         return error.exit_code
@@ -692,6 +837,9 @@ def _main(argv: list[str] | None) -> int:
         return EXIT_USAGE
     for note in outcome.notes:
         print(f"edt launch: warning: {note}", file=sys.stderr)
+    if args.json:  # without --json they were printed as they happened
+        for text in outcome.events:
+            print(f"edt launch: {text}", file=sys.stderr)
     summary = outcome.summary
     text = json.dumps(summary, indent=2)
     if args.summary:
