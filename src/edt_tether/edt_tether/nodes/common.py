@@ -165,6 +165,51 @@ class StepSequence:
         return "stale" if step <= previous else "jump"
 
 
+class JoinGate:
+    """A node's first samples on a loop topic, held for ``settle_s`` (wall) and then sorted out.
+
+    The loop writers are transient-local with a history of :data:`LOOP_WRITER_DEPTH`: a node
+    that (re)joins a running loop, a respawned controller or actuator, first receives up to
+    1000 old samples in one burst. Answering each would replay the past: the controller would
+    command old states, the actuator would drive its wiper through old commands. So the first
+    sample opens a window of ``settle_s``; every sample of the window is held, and at its end
+    (:meth:`release`, from the node's main loop) each invalid one goes to the callback (which
+    refuses and counts it, as always), only the valid one with the newest step is processed,
+    and the older valid ones are counted as superseded, never applied. At a normal start the
+    window holds just step 0, which is then answered ``settle_s`` late. ``settle_s = 0``: off.
+    """
+
+    def __init__(self, settle_s: float) -> None:
+        self.settle_s = settle_s
+        self.is_open = settle_s <= 0.0
+        self._held: list[Any] = []
+        self._first_wall: float | None = None
+
+    def admit(self, msg: Any) -> bool:
+        """True: process ``msg`` now; False: held until :meth:`release`."""
+        if self.is_open:
+            return True
+        if self._first_wall is None:
+            self._first_wall = time.monotonic()
+        if len(self._held) < 2 * LOOP_WRITER_DEPTH:
+            self._held.append(msg)
+        return False
+
+    def release(self, is_valid: Callable[[Any], bool], process: Callable[[Any], None]) -> int:
+        """At the end of the window: ``process`` the invalid samples and the newest valid one;
+        returns how many valid ones were superseded (0 before the window ends)."""
+        if self.is_open or self._first_wall is None or time.monotonic() - self._first_wall < self.settle_s:
+            return 0
+        self.is_open = True
+        held, self._held = self._held, []
+        valid = [msg for msg in held if is_valid(msg)]
+        newest = max(valid, key=lambda msg: msg.step, default=None)
+        for msg in held:
+            if msg is newest or not is_valid(msg):
+                process(msg)
+        return len(valid) - (newest is not None)
+
+
 class Diagnostics:
     """Counters and status of a node on /diagnostics.
 
@@ -216,6 +261,12 @@ class Diagnostics:
             self.level, self.message = DiagnosticStatus.WARN, message
         self._changed = self._urgent = True
 
+    def clear(self) -> None:
+        """Level back to OK (from WARN or ERROR): the condition that raised it has ended.
+        Published at the next tick."""
+        self.level, self.message = DiagnosticStatus.OK, "ok"
+        self._changed = self._urgent = True
+
     def tick(self, idle: bool) -> None:
         now = time.monotonic()
         if (self.level == DiagnosticStatus.WARN
@@ -249,6 +300,7 @@ class EdtNode(Node):
     def __init__(self, node_name: str) -> None:
         super().__init__(node_name)
         self.diagnostics = Diagnostics(self, 1.0)
+        self._gates: list[tuple[JoinGate, Callable[[Any], bool], Callable[[Any], None]]] = []
         self._activity = 0
         self._seen_activity = 0
         self._last_activity_wall = time.monotonic()
@@ -268,6 +320,30 @@ class EdtNode(Node):
         guarded.__name__ = callback.__name__
         return guarded
 
+    def join_gated(self, callback: Callable[[Any], None], is_valid: Callable[[Any], bool],
+                   settle_s: float) -> Callable[[Any], None]:
+        """``callback`` guarded and behind a :class:`JoinGate` of ``settle_s``, which :meth:`tick`
+        releases; ``is_valid`` tells the samples the callback would accept by their fields."""
+        gate = JoinGate(settle_s)
+        guarded = self.guard(callback)
+        self._gates.append((gate, is_valid, guarded))
+
+        def gated(msg: Any) -> None:
+            if gate.admit(msg):
+                guarded(msg)
+
+        gated.__name__ = callback.__name__
+        return gated
+
+    def _release_gates(self) -> None:
+        for gate, is_valid, guarded in self._gates:
+            superseded = gate.release(is_valid, guarded)
+            if superseded:
+                self.diagnostics.count("superseded_on_join", superseded)
+                self.get_logger().info(f"joined a running loop: {superseded} older samples of "
+                                       f"{guarded.__name__} superseded by the newest one")
+        self._gates = [entry for entry in self._gates if not entry[0].is_open]
+
     def reject(self, what: str, reason: str) -> None:
         """Count a refused message, say why (throttled log) and raise a WARN on /diagnostics."""
         self.diagnostics.count(what)
@@ -285,6 +361,8 @@ class EdtNode(Node):
 
     def tick(self) -> None:
         """Called by the main loop after every ``spin_once``."""
+        if self._gates:
+            self._release_gates()
         now = time.monotonic()
         if self._activity != self._seen_activity:
             self._seen_activity = self._activity
