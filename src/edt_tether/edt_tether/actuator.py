@@ -12,6 +12,9 @@ and returns what the resistor actually is, in this order:
    wiper position stays continuous).
 
 ``ideal`` (range [0, inf), no lag, no rate limit, no quantization) reproduces the paper.
+
+:class:`CommandWatchdog` decides, in sim time, when the commands have stopped and which control
+steps then need a safe actuator state (the actuator node's watchdog, docs/ros.md).
 """
 
 from __future__ import annotations
@@ -99,3 +102,116 @@ class Potentiometer:
         self.range_limited_count += range_limited
         self.rate_limited_count += rate_limited
         return ActuatorOutput(self.applied_ohm, range_limited, rate_limited, False)
+
+
+#: Safe behaviours of the actuator watchdog: hold the applied value, or ramp to a safe resistance.
+SAFE_BEHAVIOURS = ("hold", "ramp")
+
+
+class CommandWatchdog:
+    """Sim-time watchdog on an actuator's accepted commands.
+
+    Parameters
+    ----------
+    timeout_s : float
+        Sim time without an accepted command after which the watchdog trips (s, finite, >= 0;
+        0 switches it off).
+    period_s : float
+        Control period (s, finite, > 0): step k is at sim time ``k * period_s``.
+
+    Notes
+    -----
+    - It arms at the first accepted command (:meth:`accept`); before that it never trips.
+    - :meth:`poll` trips it when ``now_s - k_c * period_s >= timeout_s``, ``k_c`` the step of
+      the last accepted command.
+    - While tripped, :meth:`poll` returns the control steps that need a safe state: every step
+      ``k = floor(now_s / period_s)`` the clock has reached, from the step of the trip on, that
+      has no actuator state yet (a clock that jumps several steps yields all of them, once).
+    - The next accepted command clears it. A command for a step that already has a safe state
+      or an older one (after the last command) is stale (:meth:`answered`).
+
+    Times within :attr:`TOLERANCE_S` count as equal: stamps are rounded to the nanosecond and
+    ``k * period_s`` carries float round-off.
+
+    Raises
+    ------
+    ParameterError
+        If ``timeout_s`` or ``period_s`` is outside its range.
+    """
+
+    TOLERANCE_S = 1.0e-6
+
+    def __init__(self, timeout_s: float, period_s: float) -> None:
+        if not (math.isfinite(period_s) and period_s > 0.0):
+            raise ParameterError(f"period_s = {period_s!r} must be finite and > 0")
+        self.period_s = float(period_s)
+        #: Step of the last accepted command (None: not armed yet).
+        self.last_command_step: int | None = None
+        #: Newest step that has an actuator state (from a command or from the watchdog).
+        self.last_answered_step: int | None = None
+        self.tripped = False
+        #: How often the watchdog has tripped.
+        self.trips = 0
+        #: First step that needed a safe state in the latest trip.
+        self.trip_step: int | None = None
+        self.timeout_s = 0.0
+        self.set_timeout(timeout_s)
+
+    def set_timeout(self, timeout_s: float) -> None:
+        """Change the timeout; 0 switches the watchdog off (and clears a trip)."""
+        if not (math.isfinite(timeout_s) and timeout_s >= 0.0):
+            raise ParameterError(f"watchdog_timeout_s = {timeout_s!r} must be finite and >= 0 (0: off)")
+        self.timeout_s = float(timeout_s)
+        if self.timeout_s == 0.0:
+            self.tripped = False
+
+    @property
+    def armed(self) -> bool:
+        return self.last_command_step is not None and self.timeout_s > 0.0
+
+    @property
+    def last_command_time_s(self) -> float | None:
+        return None if self.last_command_step is None else self.last_command_step * self.period_s
+
+    def step_at(self, now_s: float) -> int:
+        """The control step ``floor(now_s / period_s)`` the sim time ``now_s`` has reached."""
+        return math.floor((now_s + self.TOLERANCE_S) / self.period_s)
+
+    def accept(self, step: int) -> float | None:
+        """Record an accepted command of ``step`` (it gets an actuator state).
+
+        Returns the sim time (s) since the previous command when this command ends a trip,
+        else None.
+        """
+        outage_s = None
+        if self.tripped:
+            outage_s = (step - self.last_command_step) * self.period_s
+            self.tripped = False
+        self.last_command_step = self.last_answered_step = step
+        return outage_s
+
+    def answered(self, step: int) -> bool:
+        """Whether ``step`` is newer than the last command but not newer than the newest safe
+        state (the plant has moved past it: a command for it is stale)."""
+        return (self.last_command_step is not None and self.last_answered_step is not None
+                and self.last_command_step < step <= self.last_answered_step)
+
+    def poll(self, now_s: float) -> range:
+        """Trip if the timeout has passed at sim time ``now_s``; the steps that need a safe state.
+
+        Each step is returned once: the caller publishes a state for every step of the range.
+        """
+        if not self.armed:
+            return range(0)
+        step_now = self.step_at(now_s)
+        if not self.tripped:
+            if now_s - self.last_command_time_s < self.timeout_s - self.TOLERANCE_S:
+                return range(0)
+            self.tripped = True
+            self.trips += 1
+            # safe states start at the step of the trip, not for the steps the clock passed before
+            self.last_answered_step = max(self.last_answered_step, step_now - 1)
+            self.trip_step = self.last_answered_step + 1
+        due = range(self.last_answered_step + 1, step_now + 1)
+        self.last_answered_step = max(self.last_answered_step, step_now)
+        return due

@@ -14,4 +14,8 @@ actuator_node:
     control_period_s: 10.0               # [s]
     max_command_ohm: 1.0e+06             # larger commands are malformed [ohm]
     max_step_jump: 1000000               # largest accepted gap between command steps
+    watchdog_timeout_s: 300.0            # sim time without a command before the safe behaviour (30 periods; 0: off) [s]
+    safe_behaviour: hold                 # hold | ramp (to safe_res_u_ohm)
+    safe_res_u_ohm: 10.0                 # ramp target: the Fig. 8 start equilibrium's Res_u [ohm]
+    join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
     diagnostics_period_s: 1.0            # [s] wall time

@@ -18,16 +18,34 @@ ActuatorState carries ``fault = FAULT_INVALID_COMMAND``.
 ``actuator: ideal`` (range [0, inf), no lag, no rate limit, no quantization) reproduces the
 paper; ``potentiometer`` uses the ``potentiometer.*`` parameters. Changing them at run time
 rebuilds the model with the wiper at the currently applied value (clamped to the new range).
+
+Watchdog (:class:`edt_tether.actuator.CommandWatchdog`, evaluated in :meth:`ActuatorNode.tick`
+after every spin, on the node's sim clock from /clock): armed by the first accepted command, it
+trips once ``watchdog_timeout_s`` of sim time has passed since the last accepted command's step
+(0 = off). While tripped, for every new step k the clock reaches it publishes one ActuatorState
+step k (stamp k * period) with ``fault = FAULT_WATCHDOG``, ``res_u_commanded_ohm`` the value it
+drives toward and the applied value of ``Potentiometer.update(target, (k - k_u) * period)``,
+``k_u`` the step of the previous update (the first safe update covers one period: until the
+trip the wiper stood at the last applied value, which the plant integrated meanwhile). The
+target is the applied value at the trip (``safe_behaviour: hold``) or ``safe_res_u_ohm``
+(``ramp``: within range, lag, rate limit and quantization of the potentiometer; the ideal
+actuator jumps there at once). /diagnostics: counter ``watchdog_trips``, value
+``watchdog_active``, level WARN naming the watchdog while tripped (WARN, not ERROR: the actuator
+does what it is designed to do, and the launcher ends a run on ERROR). The next accepted command
+clears it; a command for a step not newer than the newest safe state is refused as stale.
 """
 
 from __future__ import annotations
 
+import math
 import sys
+import time
 from typing import Any
 
 from edt_interfaces.msg import ActuatorState, ResistanceCommand
+from std_msgs.msg import Header
 
-from edt_tether.actuator import Potentiometer
+from edt_tether.actuator import SAFE_BEHAVIOURS, ActuatorOutput, CommandWatchdog, Potentiometer
 from edt_tether.model.errors import ParameterError
 from edt_tether.nodes.common import (
     ACTUATOR_STATE_TOPIC,
@@ -39,9 +57,11 @@ from edt_tether.nodes.common import (
     bad_fields,
     run_node,
     stamp_matches,
+    to_stamp,
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
+    JOIN_SETTLE_SPEC,
     ConfigError,
     NodeParameters,
     ParamSpec,
@@ -77,6 +97,13 @@ SPECS: tuple[ParamSpec, ...] = (
               1.0, 1.0e12),
     ParamSpec("max_step_jump", int, "largest accepted gap between consecutive command steps",
               low=1, high=1_000_000_000),
+    ParamSpec("watchdog_timeout_s", float, "sim time without an accepted command after which the "
+              "actuator goes to its safe behaviour (0: off)", "s", 0.0, 1.0e9),
+    ParamSpec("safe_behaviour", str, "watchdog: hold the applied value, or ramp to safe_res_u_ohm "
+              "within the potentiometer's rate limit", choices=SAFE_BEHAVIOURS),
+    ParamSpec("safe_res_u_ohm", float, "watchdog ramp target (default: the Fig. 8 start "
+              "equilibrium's Res_u)", "ohm", 0.0, 1.0e5),
+    JOIN_SETTLE_SPEC,
     DIAGNOSTICS_SPEC,
 )
 
@@ -96,12 +123,19 @@ class ActuatorNode(EdtNode):
             raise ConfigError(f"{NODE_NAME}: invalid parameters at start-up: {error}") from None
         self._period = scenario.control_period_s
         self._steps = StepSequence(values["max_step_jump"])
+        self._watchdog = CommandWatchdog(values["watchdog_timeout_s"], self._period)
+        #: Step of the last potentiometer update (command or safe state): dt of the next one.
+        self._updated_step: int | None = None
+        self._hold_ohm = self._pot.applied_ohm
+        self._last_watchdog_warn = -math.inf
         self._rejected = 0
         self._fault = ActuatorState.FAULT_NONE
         self.diagnostics.period_s = values["diagnostics_period_s"]
+        self.diagnostics.set(watchdog_active=False)
         self._state_pub = self.create_publisher(ActuatorState, ACTUATOR_STATE_TOPIC, LOOP_PUB_QOS)
-        self.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC,
-                                 self.guard(self._on_command), LOOP_SUB_QOS)
+        self.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.join_gated(
+            self._on_command, lambda msg: self._invalid_command(msg) is None, values["join_settle_s"]),
+            LOOP_SUB_QOS)
         self._report()
         self.get_logger().info(f"{scenario.actuator} actuator ready at {self._pot.applied_ohm:g} ohm")
 
@@ -117,6 +151,14 @@ class ActuatorNode(EdtNode):
     def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
         self._steps.max_jump = values["max_step_jump"]
         self.diagnostics.period_s = values["diagnostics_period_s"]
+        if "watchdog_timeout_s" in changes:
+            was_tripped = self._watchdog.tripped
+            self._watchdog.set_timeout(values["watchdog_timeout_s"])
+            if was_tripped and not self._watchdog.tripped:
+                self.diagnostics.set(watchdog_active=False)
+                self.get_logger().info("watchdog switched off while tripped: no more safe states")
+        if "safe_behaviour" in changes:
+            self._hold_ohm = self._pot.applied_ohm
         if any(name == "actuator" or name.startswith("potentiometer.") for name in changes):
             old = self._pot
             self._pot = build_actuator(self._candidate, old.applied_ohm)
@@ -137,7 +179,8 @@ class ActuatorNode(EdtNode):
         self._fault = ActuatorState.FAULT_INVALID_COMMAND
         self.reject(what, reason)
 
-    def _on_command(self, msg: ResistanceCommand) -> None:
+    def _invalid_command(self, msg: ResistanceCommand) -> str | None:
+        """Why the fields of ``msg`` make it malformed; None if they do not."""
         reason = bad_fields(msg, _COMMAND_FLOATS, non_negative=("res_u_ohm",))
         if reason is None and msg.res_u_ohm > self.params.values["max_command_ohm"]:
             reason = f"res_u_ohm = {msg.res_u_ohm!r} is above max_command_ohm"
@@ -145,27 +188,87 @@ class ActuatorNode(EdtNode):
             reason = f"mode {msg.mode} is not a MODE_* value"
         if reason is None and not stamp_matches(msg.header.stamp, msg.step * self._period):
             reason = f"stamp does not match step {msg.step}"
+        return reason
+
+    def _on_command(self, msg: ResistanceCommand) -> None:
+        reason = self._invalid_command(msg)
         if reason is not None:
             self._refuse("rejected_commands", reason)
+            return
+        if self._watchdog.answered(msg.step):
+            self._refuse("stale_commands", f"step {msg.step} is not newer than the watchdog's safe "
+                         f"state of step {self._watchdog.last_answered_step}")
             return
         previous = self._steps.last
         verdict = self._steps.check(msg.step)
         if verdict in ("stale", "jump"):
             self._refuse(f"{verdict}_commands", f"step {msg.step} after {previous}")
             return
-        steps = 1 if previous is None or verdict == "resync" else msg.step - previous
+        steps = 1 if previous is None or verdict == "resync" else msg.step - self._updated_step
         out = self._pot.update(msg.res_u_ohm, steps * self._period)
-        state = ActuatorState(res_u_commanded_ohm=msg.res_u_ohm, res_u_applied_ohm=out.res_u_applied_ohm,
-                              range_limited=out.range_limited, rate_limited=out.rate_limited,
-                              step=msg.step, fault=self._fault, rejected_command_count=self._rejected)
-        state.header = msg.header
-        self._state_pub.publish(state)
+        self._publish(msg.step, msg.header, msg.res_u_ohm, out, self._fault)
         self._fault = ActuatorState.FAULT_NONE
-        self.diagnostics.set(step=msg.step, applied_ohm=out.res_u_applied_ohm,
+        outage_s = self._watchdog.accept(msg.step)
+        if outage_s is not None:
+            self.diagnostics.set(watchdog_active=False)
+            self.get_logger().info(f"watchdog cleared by the command of step {msg.step}: {outage_s:g} s "
+                                   f"of sim time since the previous command")
+
+    def _publish(self, step: int, header: Any, commanded_ohm: float, out: ActuatorOutput,
+                 fault: int) -> None:
+        """ActuatorState ``step`` (``header`` copied) with the update's ``out``; diagnostics follow."""
+        state = ActuatorState(res_u_commanded_ohm=commanded_ohm, res_u_applied_ohm=out.res_u_applied_ohm,
+                              range_limited=out.range_limited, rate_limited=out.rate_limited,
+                              step=step, fault=fault, rejected_command_count=self._rejected)
+        state.header = header
+        self._state_pub.publish(state)
+        self._updated_step = step
+        self.diagnostics.set(step=step, applied_ohm=out.res_u_applied_ohm,
                              infeasible_commands=self._pot.infeasible_count,
                              range_limited_steps=self._pot.range_limited_count,
                              rate_limited_steps=self._pot.rate_limited_count,
                              rejected_command_count=self._rejected)
+
+    def tick(self) -> None:
+        if self._watchdog.armed:
+            self._watch(self.get_clock().now().nanoseconds * 1e-9)
+        super().tick()
+
+    def _watch(self, now_s: float) -> None:
+        """Trip the watchdog if due at sim time ``now_s``; publish the safe states of new steps."""
+        watchdog = self._watchdog
+        was_tripped = watchdog.tripped
+        due = watchdog.poll(now_s)
+        if not watchdog.tripped:
+            return
+        values = self.params.values
+        if not was_tripped:
+            self._updated_step = max(self._updated_step, watchdog.trip_step - 1)
+            self._hold_ohm = self._pot.applied_ohm
+            self._last_watchdog_warn = -math.inf
+            self.diagnostics.count("watchdog_trips")
+            self.diagnostics.set(watchdog_active=True)
+            self.get_logger().warning(self._watchdog_message())
+        hold = values["safe_behaviour"] == "hold"
+        target_ohm = self._hold_ohm if hold else values["safe_res_u_ohm"]
+        for step in due:
+            out = self._pot.update(target_ohm, (step - self._updated_step) * self._period)
+            header = Header(stamp=to_stamp(step * self._period))
+            self._publish(step, header, target_ohm, out, ActuatorState.FAULT_WATCHDOG)
+            self.diagnostics.count("watchdog_states")
+        now = time.monotonic()
+        # Diagnostics.warn holds WARN for a few heartbeats: renew it while tripped
+        if now - self._last_watchdog_warn >= self.diagnostics.period_s:
+            self._last_watchdog_warn = now
+            self.diagnostics.warn(self._watchdog_message())
+
+    def _watchdog_message(self) -> str:
+        values = self.params.values
+        target = (f"hold at {self._hold_ohm:g} ohm" if values["safe_behaviour"] == "hold"
+                  else f"ramp to {values['safe_res_u_ohm']:g} ohm")
+        watchdog = self._watchdog
+        return (f"watchdog: no valid command since t = {watchdog.last_command_time_s:g} s (step "
+                f"{watchdog.last_command_step}), watchdog_timeout_s = {watchdog.timeout_s:g} s: {target}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -141,6 +141,8 @@ class PlantNode(EdtNode):
         self._started_wall = self._last_step_wall = 0.0
         self._anchor = (0.0, 0)
         self._last_clock_wall = -math.inf
+        #: Newest /clock stamp the rate limit held back; tick() sends it once the limit allows.
+        self._pending_clock: Any = None
         self._matched_wall = 0.0
         self.diagnostics.period_s = values["diagnostics_period_s"]
 
@@ -197,13 +199,26 @@ class PlantNode(EdtNode):
 
     def _publish_clock(self, stamp: Any) -> None:
         """/clock at most ``clock_max_rate_hz``: each one costs every use_sim_time node a callback,
-        and the loop itself runs on the step indices, not on /clock."""
+        and the loop itself runs on the step indices, not on /clock. A held-back stamp is sent by
+        :meth:`_publish_pending_clock` (newest only), so that the other nodes' sim time reaches
+        the newest state when the loop pauses (the actuator watchdog runs on it)."""
         rate_hz = self.params.values["clock_max_rate_hz"]
         now = time.monotonic()
         if (rate_hz == 0.0 or self._step in (0, self._final_step)
                 or now - self._last_clock_wall >= 1.0 / rate_hz):
             self._clock_pub.publish(Clock(clock=stamp))
             self._last_clock_wall = now
+            self._pending_clock = None
+        else:
+            self._pending_clock = stamp
+
+    def _publish_pending_clock(self) -> None:
+        rate_hz = self.params.values["clock_max_rate_hz"]
+        now = time.monotonic()
+        if rate_hz == 0.0 or now - self._last_clock_wall >= 1.0 / rate_hz:
+            self._clock_pub.publish(Clock(clock=self._pending_clock))
+            self._last_clock_wall = now
+            self._pending_clock = None
 
     def _on_actuator_state(self, msg: ActuatorState) -> None:
         # the command is only reported (finite, >= 0); the applied value is integrated: bounded too
@@ -237,7 +252,11 @@ class PlantNode(EdtNode):
         self._applied_ohm = msg.res_u_applied_ohm
         self._applied_step = msg.step
         if self._lockstep:
-            if self._step == self._final_step:
+            if msg.step < self._step:
+                # the answer to a step the plant has already left after lockstep_timeout_s: the
+                # resistor is there now, but the step the plant waits for is still unanswered
+                self.diagnostics.count("late_actuator_states")
+            elif self._step == self._final_step:
                 self._finish()
             else:
                 self._advance()
@@ -319,6 +338,8 @@ class PlantNode(EdtNode):
                 if now - deadline > self._period / self.params.values["real_time_factor"]:
                     self.diagnostics.count("overruns")
                 self._advance()
+        if self._pending_clock is not None:
+            self._publish_pending_clock()
         self.diagnostics.set(phase=self._phase, step=self._step, applied_step=self._applied_step)
         super().tick()
 
