@@ -21,6 +21,11 @@ controller_node:
     max_step_jump: 1000000               # largest accepted gap between state steps
     feedback_every_steps: 100            # Maneuver feedback every this many states
     goal_settle_time_s: 30000.0          # goal ends this long after the reference ends [s]
+    hold_on_invalid_status: true         # NEAR_STRAIGHT / NEAR_ZERO_CURRENT / FAULT state: hold the last command
+    max_hold_time_s: 600.0               # a longer hold raises ERROR (0: never) [s sim]
+    actuator_mismatch_ohm: 1.0           # |commanded - applied| beyond this is a mismatch [ohm]
+    actuator_mismatch_time_s: 300.0      # a mismatch this long is ERROR (0: check off) [s sim]
+    join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
     diagnostics_period_s: 1.0            # [s] wall time
     # Physical parameters of the tether system (read-only; defaults: the paper, Sec. III and Appendix)
     tether:

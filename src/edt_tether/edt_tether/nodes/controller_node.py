@@ -25,6 +25,33 @@ Switching at run time
   The execute coroutine only awaits a future that the state callback completes, so it never
   blocks the step loop. A new goal or a parameter retarget aborts the active goal; a cancel
   stops the tracking, and the law keeps the new target.
+
+Holds on a state outside the model's validity (docs/ros.md, "Controller holds and actuator check")
+- A state that passes every check (finite fields, stamp, step sequence) but has status
+  NEAR_STRAIGHT, NEAR_ZERO_CURRENT or FAULT is not given to the law (``hold_on_invalid_status``,
+  default true): the node publishes its ResistanceCommand with ``MODE_HOLD``, the res_u_ohm,
+  x_ref_m and x_ref_dot_m_s of the last command it published (before any: the start
+  equilibrium's Res_u and x, 0 m/s), counts ``held_states``, sets ``holding`` and raises a WARN
+  naming the status, its status_message, t and the held value, on every held state. A hold
+  longer than ``max_hold_time_s`` of sim time (600 s; 0 = never) raises the level to ERROR while
+  it keeps holding. The next STATUS_OK state runs the law again and the level returns to OK.
+  The divergence rule still applies to a held state (it needs no model).
+- A TetherModelError raised by the law itself still stops the commands with simulate()'s
+  sentence, as before: simulate() stops there too (lockstep stays equal to it), and the
+  paper's cross-quadrant maneuvers end that way at x ~ 0 (zero current), where holding a
+  resistance would not bring the current back.
+
+Actuator-following check (no extra subscription: TetherState.res_u_ohm of step k is the Res_u
+the plant applied over step k-1 -> k)
+- It is compared with the command this node published for step k-1 (only if it published
+  one). Every step differing by more than ``actuator_mismatch_ohm`` (1 ohm) is counted
+  (``actuator_mismatch_steps``); a difference lasting ``actuator_mismatch_time_s`` (300 s of
+  sim time; 0 = off) or longer, counted from the time of the first command not followed, is an
+  ERROR "actuator not following: commanded A ohm, applied B ohm for T s (since t = S s)" with
+  ``actuator_following`` false. The node keeps commanding; once the applied value follows
+  again the level returns to OK. ``x_error_m`` (x - x_ref of the newest state) and
+  ``x_error_abs_max_m`` (largest |x - x_ref| since the maneuver started) go with the per-step
+  diagnostics values.
 """
 
 from __future__ import annotations
@@ -59,6 +86,7 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
+    JOIN_SETTLE_SPEC,
     TETHER_SPECS,
     NodeParameters,
     ParamSpec,
@@ -82,6 +110,9 @@ _STATE_FLOATS = ("x_m", "y_m", "x_dot_m_s", "y_dot_m_s", "tension_n", "current_a
 _STATE_NON_NEGATIVE = ("tension_n", "alpha_rad", "radius_of_curvature_m", "res_total_ohm", "res_u_ohm")
 _STATUSES = (TetherState.STATUS_OK, TetherState.STATUS_NEAR_STRAIGHT,
              TetherState.STATUS_NEAR_ZERO_CURRENT, TetherState.STATUS_FAULT)
+_STATUS_NAMES = {TetherState.STATUS_NEAR_STRAIGHT: "NEAR_STRAIGHT",
+                 TetherState.STATUS_NEAR_ZERO_CURRENT: "NEAR_ZERO_CURRENT",
+                 TetherState.STATUS_FAULT: "FAULT"}
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("controller", str, "control law: linear (Sec. IV), fl (Sec. V) or hybrid",
@@ -114,6 +145,15 @@ SPECS: tuple[ParamSpec, ...] = (
               high=1_000_000),
     ParamSpec("goal_settle_time_s", float, "Maneuver goal ends this long after the reference "
               "has reached its end", "s", 0.0, 1.0e9),
+    ParamSpec("hold_on_invalid_status", bool, "on a state with status NEAR_STRAIGHT, "
+              "NEAR_ZERO_CURRENT or FAULT hold the last command (MODE_HOLD) instead of running the law"),
+    ParamSpec("max_hold_time_s", float, "sim time a hold may last before the level rises to ERROR "
+              "(0: never)", "s", 0.0, 1.0e9),
+    ParamSpec("actuator_mismatch_ohm", float, "the applied Res_u differs from the command when "
+              "farther than this", "ohm", 1.0e-9, 1.0e6),
+    ParamSpec("actuator_mismatch_time_s", float, "sim time a mismatch must last to be an ERROR "
+              "(actuator not following; 0: check off)", "s", 0.0, 1.0e9),
+    JOIN_SETTLE_SPEC,
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
 
@@ -164,9 +204,24 @@ class ControllerNode(EdtNode):
         self._steps = StepSequence(values["max_step_jump"])
         self._law_min_ohm = math.inf
         self.diagnostics.period_s = values["diagnostics_period_s"]
+        self._read_fault_settings(values)
+        # The last command published (before any: hold the start equilibrium) and its step.
+        self._last_res_u_ohm = start.res_u_ohm
+        self._last_x_ref_m = start.x_m
+        self._last_x_ref_dot_m_s = 0.0
+        self._command_step: int | None = None
+        self._x_error_abs_max_m = 0.0
+        self._hold_start_s: float | None = None
+        self._hold_states = 0
+        self._hold_error: str | None = None
+        self._mismatch_since_s: float | None = None
+        self._mismatch_error: str | None = None
+        self.diagnostics.set(holding=False, actuator_following=True)
 
         self._command_pub = self.create_publisher(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
-        self.create_subscription(TetherState, TETHER_STATE_TOPIC, self.guard(self._on_state), LOOP_SUB_QOS)
+        self.create_subscription(TetherState, TETHER_STATE_TOPIC, self.join_gated(
+            self._on_state, lambda msg: self._valid_state(msg) is None, values["join_settle_s"]),
+            LOOP_SUB_QOS)
         self._action = ActionServer(self, Maneuver, ACTION_NAME, execute_callback=self._execute,
                                     goal_callback=self._on_goal, cancel_callback=self._on_cancel)
         self._report_law()
@@ -206,8 +261,17 @@ class ControllerNode(EdtNode):
         self._pending = (scenario, target, new_maneuver)
         self._steps.max_jump = values["max_step_jump"]
         self.diagnostics.period_s = values["diagnostics_period_s"]
+        self._read_fault_settings(values)
+        if self._mismatch_time_s == 0.0 and self._mismatch_since_s is not None:
+            self._actuator_follows("the check was switched off")
         if new_maneuver and self._goal is not None:
             self._end_goal(False, "superseded by a parameter change")
+
+    def _read_fault_settings(self, values: dict[str, Any]) -> None:
+        self._hold_on_invalid = values["hold_on_invalid_status"]
+        self._max_hold_s = values["max_hold_time_s"]
+        self._mismatch_ohm = values["actuator_mismatch_ohm"]
+        self._mismatch_time_s = values["actuator_mismatch_time_s"]
 
     def _install(self, time_s: float, x_m: float) -> None:
         """Put the pending law in place at ``time_s``; a new maneuver's reference starts at ``x_m``."""
@@ -224,6 +288,7 @@ class ControllerNode(EdtNode):
         if new_maneuver:
             self._failure = None
             self._divergence_m = None
+            self._x_error_abs_max_m = 0.0
         self._report_law()
         self.get_logger().info(f"{scenario.controller} law from t = {start_time:g} s: target "
                                f"{scenario.to_res_u_ohm:g} ohm ({target.x_m:.1f}, {target.y_m:.1f}) m")
@@ -259,6 +324,11 @@ class ControllerNode(EdtNode):
         if self._failure is not None:
             self.diagnostics.count("states_ignored_after_failure")
             return
+        if msg.step - 1 == self._command_step and self._mismatch_time_s > 0.0:
+            if abs(self._last_res_u_ohm - msg.res_u_ohm) > self._mismatch_ohm:
+                self._actuator_mismatch(time_s, msg)
+            elif self._mismatch_since_s is not None:
+                self._actuator_follows(f"at t = {time_s:g} s")
         state = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
         target = self._law.target
         distance = math.hypot(msg.x_m - target.x_m, msg.y_m - target.y_m)
@@ -268,6 +338,11 @@ class ControllerNode(EdtNode):
             self._fail(f"diverged: A is more than {self._divergence_m:.0f} m from the "
                        f"target equilibrium at t = {time_s:g} s")
             return
+        if msg.status != TetherState.STATUS_OK and self._hold_on_invalid:
+            self._hold(time_s, msg)
+            return
+        if self._hold_start_s is not None:
+            self._end_hold(time_s)
         try:
             out = self._law.controller.command(time_s, state)
         except TetherModelError as error:
@@ -283,14 +358,110 @@ class ControllerNode(EdtNode):
             self.diagnostics.set(res_u_law_min_ohm=out.res_u_ohm)
         if not out.authority:
             self.diagnostics.count("authority_lost")
-        command = ResistanceCommand(res_u_ohm=max(out.res_u_ohm, 0.0), mode=int(out.mode),
-                                    x_ref_m=out.x_ref_m, x_ref_dot_m_s=out.x_ref_dot_m_s, step=msg.step)
+        self._command(time_s, msg, max(out.res_u_ohm, 0.0), int(out.mode), out.x_ref_m, out.x_ref_dot_m_s)
+
+    def _command(self, time_s: float, msg: TetherState, res_u_ohm: float, mode: int, x_ref_m: float,
+                 x_ref_dot_m_s: float) -> None:
+        """Publish the command answering state ``msg``; remember it; the per-step diagnostics values."""
+        command = ResistanceCommand(res_u_ohm=res_u_ohm, mode=mode, x_ref_m=x_ref_m,
+                                    x_ref_dot_m_s=x_ref_dot_m_s, step=msg.step)
         command.header = msg.header
         self._command_pub.publish(command)
+        self._last_res_u_ohm = res_u_ohm
+        self._last_x_ref_m = x_ref_m
+        self._last_x_ref_dot_m_s = x_ref_dot_m_s
+        self._command_step = msg.step
+        x_error_m = msg.x_m - x_ref_m
+        if abs(x_error_m) > self._x_error_abs_max_m:
+            self._x_error_abs_max_m = abs(x_error_m)
         switch = getattr(self._law.controller, "switch_time_s", None)
-        self.diagnostics.set(last_step=msg.step, hybrid_switch_time_s=switch)
+        self.diagnostics.set(last_step=msg.step, hybrid_switch_time_s=switch, x_error_m=x_error_m,
+                             x_error_abs_max_m=self._x_error_abs_max_m)
         if self._goal is not None:
-            self._track_goal(time_s, msg, out.x_ref_m)
+            self._track_goal(time_s, msg, x_ref_m)
+
+    def _hold(self, time_s: float, msg: TetherState) -> None:
+        """State outside the model's validity: the last command again, as MODE_HOLD, and a WARN."""
+        status = _STATUS_NAMES[msg.status]
+        text = (f"holding Res_u = {self._last_res_u_ohm!r} ohm at t = {time_s:g} s: state status "
+                f"{status} ({msg.status_message})")
+        if self._hold_start_s is None:
+            self._hold_start_s = time_s
+            self._hold_states = 0
+            self.diagnostics.set(holding=True)
+            self.get_logger().warning(text)
+        self._hold_states += 1
+        self.diagnostics.count("held_states")
+        held_s = time_s - self._hold_start_s
+        if 0.0 < self._max_hold_s < held_s:
+            if self._hold_error is None:
+                self.get_logger().error(f"hold longer than max_hold_time_s = {self._max_hold_s:g} s: {text}")
+            self._hold_error = (f"holding Res_u = {self._last_res_u_ohm!r} ohm for {held_s:g} s (longer than "
+                                f"max_hold_time_s = {self._max_hold_s:g} s, since t = "
+                                f"{self._hold_start_s:g} s): state status {status} ({msg.status_message})")
+            self._update_level()
+        elif self._hold_error is not None:  # max_hold_time_s was raised (or set to 0) meanwhile
+            self._hold_error = None
+            self._update_level()
+        self.diagnostics.warn(text)  # after the level: WARN unless an ERROR stands
+        self._command(time_s, msg, self._last_res_u_ohm, ResistanceCommand.MODE_HOLD, self._last_x_ref_m,
+                      self._last_x_ref_dot_m_s)
+
+    def _end_hold(self, time_s: float) -> None:
+        held_s = time_s - self._hold_start_s
+        self.get_logger().info(f"state status OK at t = {time_s:g} s: the law runs again after "
+                               f"{self._hold_states} held states ({held_s:g} s of sim time held)")
+        self._hold_start_s = None
+        self._hold_error = None
+        self.diagnostics.set(holding=False)
+        self._update_level()
+
+    def _actuator_mismatch(self, time_s: float, msg: TetherState) -> None:
+        """The applied Res_u of state ``msg`` is not the command of the previous step."""
+        self.diagnostics.count("actuator_mismatch_steps")
+        if self._mismatch_since_s is None:
+            self._mismatch_since_s = (msg.step - 1) * self._law.scenario.control_period_s
+        lasting_s = time_s - self._mismatch_since_s
+        if lasting_s >= self._mismatch_time_s:
+            first = self._mismatch_error is None
+            self._mismatch_error = (f"actuator not following: commanded {self._last_res_u_ohm!r} ohm, "
+                                    f"applied {msg.res_u_ohm!r} ohm for {lasting_s:g} s (since t = "
+                                    f"{self._mismatch_since_s:g} s)")
+            if first:
+                self.get_logger().error(self._mismatch_error)
+                self.diagnostics.set(actuator_following=False)
+            self._update_level()
+        elif self._mismatch_error is not None:  # actuator_mismatch_time_s was raised meanwhile
+            self._mismatch_error = None
+            self.diagnostics.set(actuator_following=True)
+            self._update_level()
+
+    def _actuator_follows(self, when: str) -> None:
+        self._mismatch_since_s = None
+        if self._mismatch_error is not None:
+            self._mismatch_error = None
+            self.get_logger().info(f"actuator following again ({when})")
+            self.diagnostics.set(actuator_following=True)
+            self._update_level()
+
+    def _update_level(self) -> None:
+        """/diagnostics level of the holds and the actuator check; a failure's ERROR stays.
+
+        Called when one of them starts, changes or ends: ERROR while a hold is too long or the
+        actuator does not follow (both messages if both), else OK (a hold in progress raises its
+        WARN again at its next state)."""
+        if self._failure is not None:
+            return
+        diagnostics = self.diagnostics
+        errors = [text for text in (self._mismatch_error, self._hold_error) if text is not None]
+        if not errors:
+            diagnostics.clear()
+        elif diagnostics.level != DiagnosticStatus.ERROR:
+            diagnostics.status(DiagnosticStatus.ERROR, "; ".join(errors))
+        else:
+            # Already published as an ERROR: the text goes out with the next publication, not at
+            # once (a stuck actuator would otherwise publish /diagnostics on every step).
+            diagnostics.message = "; ".join(errors)
 
     def _fail(self, message: str) -> None:
         self._failure = message
