@@ -19,6 +19,13 @@ Sequence of :func:`run_launch`:
 5. every process is stopped (:func:`stop_nodes`: SIGINT, then SIGTERM, then SIGKILL), also on
    Ctrl-C, on SIGTERM of the launcher, on a timeout and when a node dies early.
 
+Supervision and scheduled faults (the ``launch:`` mapping of a scenario file, see
+:mod:`edt_tether.tools.faults`; ``--on-node-exit``, ``--max-respawns``, ``--kill``): a node
+that exits is reported with its status in the outcome's ``events``; with ``on_node_exit:
+respawn`` the controller or actuator is started again (up to ``max_respawns``), otherwise (and
+always for the plant) the run ends with exit 3. Kills fire at a sim time; ``edt inject`` nodes
+sit on the topics the plan names.
+
 With ``--record FILE.mcap`` the recorder of ``edt record`` runs on the observer's node too.
 
 Exit codes of ``edt launch``: 0 the run completed without a failure, 1 it completed with a
