@@ -101,6 +101,8 @@ def test_stuck_actuator_grows_the_error_and_ends_the_run_with_the_controllers_er
     assert all(value == frozen for value in applied[1000:]), "the resistance moved while stuck"
     x_error = [abs(state[0] - x_ref) for state, x_ref in zip(result.states, result.x_ref_m, strict=True)]
     assert max(x_error[:1000]) < 1.0  # tracked to the metre before
-    assert x_error[-1] > 10.0 * max(x_error[:1000])  # and the error grew after
+    # and the error grew after (the last steps may have no command, NaN reference, when the
+    # launcher stops the nodes: the loop runs on between the ERROR and the stop)
+    assert max(e for e in x_error[1000:] if e == e) > 100.0 * max(x_error[:1000])
     # the mismatch held for at least actuator_mismatch_time_s (300 s = 30 steps) before the ERROR
     assert len(result.time_s) >= 1000 + 30
