@@ -96,7 +96,9 @@ def test_install_tree_layout(workspace: Path) -> None:
     for path in (tether / "share" / "edt_tether" / "config").iterdir():
         assert path.read_bytes() == (source_config / path.name).read_bytes()
     launch_dir = tether / "share" / "edt_tether" / "launch"
-    assert sorted(p.name for p in launch_dir.iterdir()) == ["edt_system.launch.py", "fig8.yaml"]
+    scenarios = sorted(p.name for p in (REPO / "launch_scripts").glob("*.yaml"))
+    assert "fig8.yaml" in scenarios and "fig8_controller_restart.yaml" in scenarios
+    assert sorted(p.name for p in launch_dir.iterdir()) == ["edt_system.launch.py", *scenarios]
     for path in launch_dir.iterdir():
         assert path.read_bytes() == (REPO / "launch_scripts" / path.name).read_bytes()
     site = tether / "lib" / PYTHON_DIR / "site-packages" / "edt_tether"
