@@ -148,3 +148,17 @@ def test_without_fill_gaps_lockstep_stops_at_the_first_gap() -> None:
     observer = _observer_with({0, 1, 4, 5}, range(6), {})
     result, missing, first = launcher._fill_result(observer, setup, None, contiguous=True)
     assert result.time_s == [0.0, 10.0] and (missing, first) == (4, 2)
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "launch_scripts").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_scenario_file_loads(path: Path) -> None:
+    scenario, plan = launcher.load_launch_file(path)
+    assert isinstance(scenario, Scenario) and isinstance(plan, LaunchPlan)
+
+
+def test_shipped_fault_scenarios_schedule_what_they_say() -> None:
+    _, stuck = launcher.load_launch_file(REPO / "launch_scripts" / "fig8_stuck_actuator.yaml")
+    assert stuck.injections == (InjectFault("/edt/actuator_state", {"freeze_from_step": 1000}),)
+    _, drop = launcher.load_launch_file(REPO / "launch_scripts" / "fig8_command_drop.yaml")
+    assert drop.injections == (InjectFault("/edt/resistance_command", {"drop_fraction": 0.1, "seed": 7}),)
+    assert drop.remaps("controller_node") == ["-r", "/edt/resistance_command:=/edt/resistance_command_raw"]
