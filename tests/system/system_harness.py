@@ -228,12 +228,31 @@ class RosProbe:
     def publisher(self, topic: str, msg_type: type, qos: Any = None):
         return self.node.create_publisher(msg_type, topic, qos or LOOP_QOS)
 
+    #: Sends of one request: a response is lost when the server's reply writer has not matched
+    #: the client's reply reader yet (rmw_fastrtps waits for that only briefly before dropping
+    #: the response, ros2/rmw_fastrtps#390); seen in 1 of ~6 runs of the install-tree test.
+    CALL_ATTEMPTS = 3
+
     def call(self, srv_type: type, name: str, request: Any, timeout_s: float = 10.0) -> Any:
-        """Call a service and return its response; fails the test on a timeout."""
+        """Call a service and return its response; fails the test on a timeout.
+
+        Only for idempotent requests (parameters): an unanswered request is sent again, up to
+        :attr:`CALL_ATTEMPTS` times; the first send waits half of ``timeout_s`` (a parameter
+        callback may solve an equilibrium), the others share the rest."""
         client = self.node.create_client(srv_type, name)
         try:
             assert client.wait_for_service(timeout_sec=timeout_s), f"service {name} not available"
-            return self.wait_future(client.call_async(request), timeout_s, f"response of {name}")
+            retries = self.CALL_ATTEMPTS - 1
+            waits = [timeout_s / 2.0] + [timeout_s / 2.0 / retries] * retries
+            for wait_s in waits:
+                future = client.call_async(request)
+                done = threading.Event()
+                future.add_done_callback(lambda _f, event=done: event.set())
+                if done.wait(wait_s):
+                    return future.result()
+                client.remove_pending_request(future)
+            raise AssertionError(f"timed out after {timeout_s:g} s ({self.CALL_ATTEMPTS} sends) waiting "
+                                 f"for the response of {name}")
         finally:
             self.node.destroy_client(client)
 

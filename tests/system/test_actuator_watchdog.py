@@ -32,8 +32,10 @@ TIMEOUT_S = 50.0
 START_OHM = 10.0
 SAFE_OHM = 20.0
 LAST_COMMAND_STEP = 4
-#: 40 s + 50 s = 90 s: the first step with a safe state.
+#: 40 s + 50 s = 90 s: the clock step at which the watchdog trips ...
 TRIP_STEP = 9
+#: ... and the first safe state: step 8, whose command is a whole period late by then.
+FIRST_SAFE_STEP = 8
 WAIT_S = 10.0
 WARN = "1"
 NODE = "actuator_node"
@@ -109,15 +111,15 @@ def test_watchdog_ramps_within_the_rate_limit_and_a_command_clears_it(ros) -> No
         bench.clock_to(step)
     bench.wait_states(5 + 12)
     safe = bench.states[5:]
-    assert [m.step for m in safe] == list(range(TRIP_STEP, 21))
+    assert [m.step for m in safe] == list(range(FIRST_SAFE_STEP, 20))
     assert [(m.header.stamp.sec, m.header.stamp.nanosec) for m in safe] == [
-        (10 * step, 0) for step in range(TRIP_STEP, 21)]
+        (10 * step, 0) for step in range(FIRST_SAFE_STEP, 20)]
     assert {(m.fault, m.res_u_commanded_ohm, m.rejected_command_count) for m in safe} == {
         (ActuatorState.FAULT_WATCHDOG, SAFE_OHM, 0)}
-    # from the trip on, one rate-limited period per step: 1 ohm, until 20 ohm at step 18
+    # from the trip on, one rate-limited period per step: 1 ohm, until 20 ohm at step 17
     ramp_ohm_per_step = RATE_OHM_S * PERIOD_S
-    expected = [min(START_OHM + (step - (TRIP_STEP - 1)) * ramp_ohm_per_step, SAFE_OHM)
-                for step in range(TRIP_STEP, 21)]
+    expected = [min(START_OHM + (step - (FIRST_SAFE_STEP - 1)) * ramp_ohm_per_step, SAFE_OHM)
+                for step in range(FIRST_SAFE_STEP, 20)]
     assert expected[:3] == [11.0, 12.0, 13.0] and expected[-3:] == [20.0] * 3
     assert [m.res_u_applied_ohm for m in safe] == expected
     assert [m.rate_limited for m in safe] == [True] * 9 + [False] * 3
@@ -126,17 +128,19 @@ def test_watchdog_ramps_within_the_rate_limit_and_a_command_clears_it(ros) -> No
     assert status["message"] == ("watchdog: no valid command since t = 40 s (step 4), "
                                  "watchdog_timeout_s = 50 s: ramp to 20 ohm")
 
-    # the controller is back (its command for step 21 before the clock gets there)
-    bench.command(21, 15.0)
+    # the controller is back: its command for step 20, the step the clock has just reached (the
+    # watchdog answers a step only once its command is a whole period late, so it does not
+    # beat a controller that answers the state of the current step)
+    bench.command(20, 15.0)
     bench.wait_states(18)
     resumed = bench.states[-1]
     assert (resumed.step, resumed.fault, resumed.res_u_commanded_ohm, resumed.res_u_applied_ohm) == (
-        21, ActuatorState.FAULT_NONE, 15.0, 19.0)
-    bench.wait_diagnostics({"watchdog_active": "False", "step": "21"})
+        20, ActuatorState.FAULT_NONE, 15.0, 19.0)
+    bench.wait_diagnostics({"watchdog_active": "False", "step": "20"})
     # a command for a step that already has an actuator state is refused, counted, not applied
-    bench.command(20, 15.0)
+    bench.command(19, 15.0)
     status = bench.wait_diagnostics({"stale_commands": "1"})
-    bench.clock_to(25)  # past another 40 s: below the timeout since step 21, no safe state
+    bench.clock_to(24)  # another 40 s: below the timeout since step 20, no safe state
     time.sleep(0.3)
     assert len(bench.states) == 18
     assert (status["watchdog_trips"], status["applied_ohm"]) == ("1", "19.0")
@@ -153,20 +157,20 @@ def test_watchdog_hold_keeps_the_applied_value_and_can_be_switched_off(ros) -> N
         bench.clock_to(step)
     bench.wait_states(8)
     held = bench.states[5:]
-    assert [m.step for m in held] == [9, 10, 11]
+    assert [m.step for m in held] == [8, 9, 10]
     assert [(m.fault, m.res_u_commanded_ohm, m.res_u_applied_ohm) for m in held] == [
         (ActuatorState.FAULT_WATCHDOG, driven[-1], driven[-1])] * 3
     status = bench.wait_diagnostics({"watchdog_trips": "1", "watchdog_active": "True"})
     assert status["message"].endswith(f"watchdog_timeout_s = 50 s: hold at {driven[-1]:g} ohm")
 
-    # step 7 is newer than the last command but the plant is past it (safe state 11): stale
+    # step 7 is newer than the last command but the plant is past it (safe state 10): stale
     bench.command(7, 30.0)
     bench.wait_diagnostics({"stale_commands": "1"})
-    bench.command(12, 30.0)
+    bench.command(11, 30.0)
     bench.wait_states(9)
     resumed = bench.states[-1]
     assert (resumed.step, resumed.fault, resumed.rejected_command_count) == (
-        12, ActuatorState.FAULT_INVALID_COMMAND, 1)
+        11, ActuatorState.FAULT_INVALID_COMMAND, 1)
     assert math.isclose(resumed.res_u_applied_ohm, driven[-1] + 1.0, abs_tol=1e-9)
     bench.wait_diagnostics({"watchdog_active": "False"})
 

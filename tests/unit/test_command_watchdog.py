@@ -33,30 +33,31 @@ def test_trips_when_the_timeout_has_passed_since_the_last_command_step() -> None
     for now_s in (40.0, 60.0, 80.0, 89.999):
         assert list(watchdog.poll(now_s)) == []
         assert not watchdog.tripped
-    # 90 s - 40 s = 50 s = the timeout: step 9 is the first that needs a safe state
-    assert list(watchdog.poll(90.0)) == [9]
-    assert (watchdog.tripped, watchdog.trips, watchdog.trip_step) == (True, 1, 9)
+    # 90 s - 40 s = 50 s = the timeout: step 8, the newest whose command is a period late, is
+    # the first safe state (step 9's command may still come: its state has just gone out)
+    assert list(watchdog.poll(90.0)) == [8]
+    assert (watchdog.tripped, watchdog.trips, watchdog.trip_step) == (True, 1, 8)
 
 
 def test_each_step_the_clock_reaches_is_due_once() -> None:
     watchdog = _fed()
-    assert list(watchdog.poll(90.0)) == [9]
+    assert list(watchdog.poll(90.0)) == [8]
     assert list(watchdog.poll(90.0)) == []
     assert list(watchdog.poll(99.0)) == []
-    assert list(watchdog.poll(100.0)) == [10]
+    assert list(watchdog.poll(100.0)) == [9]
     # a clock that jumps: every step in between, once
-    assert list(watchdog.poll(130.0)) == [11, 12, 13]
+    assert list(watchdog.poll(130.0)) == [10, 11, 12]
     # a clock that goes back answers nothing again
     assert list(watchdog.poll(120.0)) == []
-    assert list(watchdog.poll(140.0)) == [14]
-    assert (watchdog.last_answered_step, watchdog.trips) == (14, 1)
+    assert list(watchdog.poll(140.0)) == [13]
+    assert (watchdog.last_answered_step, watchdog.trips) == (13, 1)
 
 
 def test_the_safe_states_start_at_the_step_of_the_trip() -> None:
     """Steps the clock passed before the trip (the plant went on without answers) get none."""
     watchdog = _fed()
-    assert list(watchdog.poll(120.0)) == [12]
-    assert watchdog.trip_step == 12
+    assert list(watchdog.poll(120.0)) == [11]
+    assert watchdog.trip_step == 11
 
 
 def test_a_timeout_shorter_than_a_period_trips_between_steps() -> None:
@@ -66,7 +67,9 @@ def test_a_timeout_shorter_than_a_period_trips_between_steps() -> None:
     # tripped at 45 s, but step 4 has its command's state: the next step is the first safe one
     assert list(watchdog.poll(45.0)) == []
     assert watchdog.tripped
-    assert list(watchdog.poll(50.0)) == [5]
+    # step 5's command has until 60 s
+    assert list(watchdog.poll(50.0)) == []
+    assert list(watchdog.poll(60.0)) == [5]
 
 
 def test_float_round_off_of_periods_and_stamps_does_not_delay_a_step() -> None:
@@ -76,25 +79,26 @@ def test_float_round_off_of_periods_and_stamps_does_not_delay_a_step() -> None:
     assert watchdog.step_at(0.7 - 1.0e-3) == 6
     assert list(watchdog.poll(0.999)) == []
     # 1.0 - 0.7000000000000001 = 0.29999999999999993 < 0.3: still the timeout
-    assert list(watchdog.poll(1.0)) == [10]
+    assert list(watchdog.poll(1.0)) == [9]
     # a stamp rounded to the nanosecond
-    assert list(watchdog.poll(round(11 * 0.1 * 1e9) / 1e9)) == [11]
+    assert list(watchdog.poll(round(11 * 0.1 * 1e9) / 1e9)) == [10]
 
 
 def test_the_next_command_clears_it_and_reports_the_outage() -> None:
     watchdog = _fed()
-    assert list(watchdog.poll(130.0)) == [13]
-    assert watchdog.last_answered_step == 13
-    # steps 5..13 are newer than the last command (4) and not newer than the safe state 13
-    assert watchdog.answered(5) and watchdog.answered(13)
-    assert not watchdog.answered(4) and not watchdog.answered(14)
+    assert list(watchdog.poll(130.0)) == [12]
+    assert watchdog.last_answered_step == 12
+    # steps 5..12 are newer than the last command (4) and not newer than the safe state 12;
+    # step 13's command (its state has just gone out) is still welcome
+    assert watchdog.answered(5) and watchdog.answered(12)
+    assert not watchdog.answered(4) and not watchdog.answered(13)
     assert watchdog.accept(14) == 100.0  # (14 - 4) * 10 s
     assert not watchdog.tripped
     assert not watchdog.answered(13)  # now stale by the step order alone, not by the watchdog
     assert list(watchdog.poll(180.0)) == []
     # re-armed from the new command: trips again at 140 s + 50 s
-    assert list(watchdog.poll(190.0)) == [19]
-    assert (watchdog.trips, watchdog.trip_step) == (2, 19)
+    assert list(watchdog.poll(190.0)) == [18]
+    assert (watchdog.trips, watchdog.trip_step) == (2, 18)
 
 
 def test_zero_timeout_is_off() -> None:
@@ -106,19 +110,19 @@ def test_zero_timeout_is_off() -> None:
 
 def test_switching_off_clears_a_trip_and_switching_on_rearms() -> None:
     watchdog = _fed()
-    assert list(watchdog.poll(90.0)) == [9]
+    assert list(watchdog.poll(90.0)) == [8]
     watchdog.set_timeout(0.0)
     assert not watchdog.tripped
     assert list(watchdog.poll(200.0)) == []
     watchdog.set_timeout(TIMEOUT_S)
-    assert list(watchdog.poll(210.0)) == [21]
+    assert list(watchdog.poll(210.0)) == [20]
     assert watchdog.trips == 2
 
 
 def test_a_command_after_a_restart_resets_the_answered_steps() -> None:
     """A resynchronised (older) step sequence: the watchdog follows the accepted step."""
     watchdog = _fed()
-    assert list(watchdog.poll(150.0)) == [15]
+    assert list(watchdog.poll(150.0)) == [14]
     assert watchdog.accept(2) == -20.0
     assert (watchdog.last_command_step, watchdog.last_answered_step) == (2, 2)
     assert not watchdog.answered(3)

@@ -125,8 +125,11 @@ class CommandWatchdog:
     - :meth:`poll` trips it when ``now_s - k_c * period_s >= timeout_s``, ``k_c`` the step of
       the last accepted command.
     - While tripped, :meth:`poll` returns the control steps that need a safe state: every step
-      ``k = floor(now_s / period_s)`` the clock has reached, from the step of the trip on, that
-      has no actuator state yet (a clock that jumps several steps yields all of them, once).
+      whose command is a whole period overdue, ``k <= floor(now_s / period_s) - 1``, from the
+      trip on, that has no actuator state yet (a clock that jumps several steps yields all of
+      them, once). Not the step the clock has just reached: the plant publishes /clock just
+      before that step's state, so a safe state for it would always beat the answer of a
+      controller that is back, and refuse it as stale, step after step.
     - The next accepted command clears it. A command for a step that already has a safe state
       or an older one (after the last command) is stale (:meth:`answered`).
 
@@ -203,15 +206,15 @@ class CommandWatchdog:
         """
         if not self.armed:
             return range(0)
-        step_now = self.step_at(now_s)
+        overdue = self.step_at(now_s) - 1  # the newest step whose command had a whole period
         if not self.tripped:
             if now_s - self.last_command_time_s < self.timeout_s - self.TOLERANCE_S:
                 return range(0)
             self.tripped = True
             self.trips += 1
-            # safe states start at the step of the trip, not for the steps the clock passed before
-            self.last_answered_step = max(self.last_answered_step, step_now - 1)
+            # safe states start at the trip, not for the steps the clock passed before
+            self.last_answered_step = max(self.last_answered_step, overdue - 1)
             self.trip_step = self.last_answered_step + 1
-        due = range(self.last_answered_step + 1, step_now + 1)
-        self.last_answered_step = max(self.last_answered_step, step_now)
+        due = range(self.last_answered_step + 1, overdue + 1)
+        self.last_answered_step = max(self.last_answered_step, overdue)
         return due

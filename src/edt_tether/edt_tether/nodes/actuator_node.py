@@ -22,8 +22,9 @@ rebuilds the model with the wiper at the currently applied value (clamped to the
 Watchdog (:class:`edt_tether.actuator.CommandWatchdog`, evaluated in :meth:`ActuatorNode.tick`
 after every spin, on the node's sim clock from /clock): armed by the first accepted command, it
 trips once ``watchdog_timeout_s`` of sim time has passed since the last accepted command's step
-(0 = off). While tripped, for every new step k the clock reaches it publishes one ActuatorState
-step k (stamp k * period) with ``fault = FAULT_WATCHDOG``, ``res_u_commanded_ohm`` the value it
+(0 = off). While tripped, for every step k whose command is a whole period overdue (the clock
+has reached k + 1; not k itself, whose state the controller may be answering) it publishes one
+ActuatorState step k (stamp k * period) with ``fault = FAULT_WATCHDOG``, ``res_u_commanded_ohm`` the value it
 drives toward and the applied value of ``Potentiometer.update(target, (k - k_u) * period)``,
 ``k_u`` the step of the previous update (the first safe update covers one period: until the
 trip the wiper stood at the last applied value, which the plant integrated meanwhile). The
