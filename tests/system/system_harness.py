@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
 from edt_tether.nodes.common import (
     ACTUATOR_STATE_TOPIC,
@@ -217,8 +217,7 @@ class RosProbe:
         def on_array(array: DiagnosticArray) -> None:
             for status in array.status:
                 values = {kv.key: kv.value for kv in status.values}
-                values["level"] = str(int.from_bytes(status.level, "little") if isinstance(
-                    status.level, bytes) else status.level)
+                values["level"] = str(diagnostic_level(status.level))
                 values["message"] = status.message
                 self.latest_diagnostics[status.name] = values
 
@@ -273,6 +272,15 @@ class RosProbe:
         future.add_done_callback(lambda _f: done.set())
         assert done.wait(timeout_s), f"timed out after {timeout_s:g} s waiting for {what}"
         return future.result()
+
+
+def diagnostic_level(level: bytes | int) -> int:
+    """A DiagnosticStatus level (rclpy gives a 1-byte ``bytes``) as an int: 0 OK, 1 WARN, 2 ERROR."""
+    return int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
+
+
+OK_LEVEL, WARN_LEVEL, ERROR_LEVEL = (diagnostic_level(level) for level in (
+    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
 
 
 def wait_until(predicate: Callable[[], bool], timeout_s: float, what: str,

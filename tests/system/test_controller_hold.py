@@ -35,7 +35,7 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.scenario import Scenario, build
 from rcl_interfaces.msg import ParameterType
-from system_harness import START_TIMEOUT_S, wait_until
+from system_harness import ERROR_LEVEL, OK_LEVEL, START_TIMEOUT_S, WARN_LEVEL, diagnostic_level, wait_until
 
 NODE = "controller_node"
 PERIOD_S = 10.0
@@ -46,15 +46,9 @@ MISMATCH_OHM = 5.0
 BELOW_THRESHOLD_OHM = 0.5
 NODE_ARGS = ("-p", f"max_hold_time_s:={MAX_HOLD_S}", "-p", f"actuator_mismatch_time_s:={MISMATCH_TIME_S}",
              "-p", "diagnostics_period_s:=0.2")
-OK, WARN, ERROR = (int.from_bytes(level, "little") for level in (
-    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
+OK, WARN, ERROR = OK_LEVEL, WARN_LEVEL, ERROR_LEVEL
 FL = ResistanceCommand.MODE_FEEDBACK_LINEARIZATION
 EXIT_CONFIG = 2
-
-
-def _level(status: DiagnosticStatus) -> int:
-    level = status.level
-    return int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
 
 
 class _Loop:
@@ -110,7 +104,7 @@ class _Loop:
 
         wait_until(lambda: after(), 10.0, f"/diagnostics after step {step}", self.ros.processes)
         status = after()[-1]
-        return _level(status), status.message, {kv.key: kv.value for kv in status.values}
+        return diagnostic_level(status.level), status.message, {kv.key: kv.value for kv in status.values}
 
 
 def test_holds_on_flagged_states_escalates_resumes_and_checks_the_actuator(ros) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import threading
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from edt_interfaces.msg import ResistanceCommand, TetherState
 from edt_tether.nodes.common import (
     DIAGNOSTICS_QOS,
@@ -26,14 +26,21 @@ from edt_tether.nodes.common import (
     to_stamp,
 )
 from edt_tether.scenario import Scenario, build
-from system_harness import START_TIMEOUT_S, RosTestBed, wait_until
+from system_harness import (
+    ERROR_LEVEL,
+    OK_LEVEL,
+    START_TIMEOUT_S,
+    WARN_LEVEL,
+    RosTestBed,
+    diagnostic_level,
+    wait_until,
+)
 
 PERIOD_S = 10.0
 DIAGNOSTICS_PERIOD_ARGS = ("-p", "diagnostics_period_s:=0.2")
 #: Statuses in a row that an idle node must publish (heartbeats, nothing changed).
 HEARTBEATS = 3
-OK, WARN, ERROR = (int.from_bytes(level, "little") for level in (
-    DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
+OK, WARN, ERROR = OK_LEVEL, WARN_LEVEL, ERROR_LEVEL
 WAIT_S = 15.0
 
 
@@ -52,7 +59,7 @@ class StatusLog:
         for status in array.status:
             if status.name == self.node_name:
                 with self._lock:
-                    self.statuses.append((int.from_bytes(status.level, "little"), status.message,
+                    self.statuses.append((diagnostic_level(status.level), status.message,
                                           {kv.key: kv.value for kv in status.values}))
 
     def wait_for(self, bed: RosTestBed, what: str, predicate, after: int = 0) -> int:

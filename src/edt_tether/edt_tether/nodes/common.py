@@ -202,10 +202,11 @@ class JoinGate:
             return 0
         self.is_open = True
         held, self._held = self._held, []
-        valid = [msg for msg in held if is_valid(msg)]
+        validity = [is_valid(msg) for msg in held]
+        valid = [msg for msg, ok in zip(held, validity, strict=True) if ok]
         newest = max(valid, key=lambda msg: msg.step, default=None)
-        for msg in held:
-            if msg is newest or not is_valid(msg):
+        for msg, ok in zip(held, validity, strict=True):
+            if msg is newest or not ok:
                 process(msg)
         return len(valid) - (newest is not None)
 

@@ -202,20 +202,14 @@ class PlantNode(EdtNode):
         and the loop itself runs on the step indices, not on /clock. A held-back stamp is sent by
         :meth:`_publish_pending_clock` (newest only), so that the other nodes' sim time reaches
         the newest state when the loop pauses (the actuator watchdog runs on it)."""
-        rate_hz = self.params.values["clock_max_rate_hz"]
-        now = time.monotonic()
-        if (rate_hz == 0.0 or self._step in (0, self._final_step)
-                or now - self._last_clock_wall >= 1.0 / rate_hz):
-            self._clock_pub.publish(Clock(clock=stamp))
-            self._last_clock_wall = now
-            self._pending_clock = None
-        else:
-            self._pending_clock = stamp
+        self._pending_clock = stamp
+        self._publish_pending_clock(force=self._step in (0, self._final_step))
 
-    def _publish_pending_clock(self) -> None:
+    def _publish_pending_clock(self, force: bool = False) -> None:
+        """The held-back stamp, if the rate limit allows it now (or ``force``)."""
         rate_hz = self.params.values["clock_max_rate_hz"]
         now = time.monotonic()
-        if rate_hz == 0.0 or now - self._last_clock_wall >= 1.0 / rate_hz:
+        if force or rate_hz == 0.0 or now - self._last_clock_wall >= 1.0 / rate_hz:
             self._clock_pub.publish(Clock(clock=self._pending_clock))
             self._last_clock_wall = now
             self._pending_clock = None
