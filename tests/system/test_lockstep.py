@@ -48,5 +48,12 @@ def test_fig8_lockstep_over_dds_matches_edt_simulate(ros, monkeypatch: pytest.Mo
                 "res_total_max_ohm", "res_u_commanded_min_ohm"):
         assert ros_summary[key] == pytest.approx(offline_summary[key], abs=1e-6), key
     assert ros_summary["infeasible_command_count"] == offline_summary["infeasible_command_count"]
+    # The plant's own timing: the first round trip waits for both join gates (0.2 s each, the
+    # nodes' defaults), so the closed loop (steps 1..6000) is at least 0.4 s shorter.
+    plant = outcome.diagnostics["plant_node"]
+    wall_s, loop_wall_s = float(plant["wall_time_s"]), float(plant["closed_loop_wall_time_s"])
+    assert 0.0 < loop_wall_s <= wall_s - 2 * 0.2
+    assert float(plant["closed_loop_steps_per_s"]) == pytest.approx(6000 / loop_wall_s, rel=1e-12)
+    assert float(plant["steps_per_s"]) == pytest.approx(6000 / wall_s, rel=1e-12)
     # Every node stopped on the launcher's SIGINT with status 0 (clean shutdown, no crash).
     assert outcome.node_exit_codes == {"plant_node": 0, "controller_node": 0, "actuator_node": 0}

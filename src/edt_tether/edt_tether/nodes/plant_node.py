@@ -139,6 +139,8 @@ class PlantNode(EdtNode):
         self._applied_step = -1
         self._phase = "waiting"
         self._started_wall = self._last_step_wall = 0.0
+        #: Wall time the actuator state of step 0 came back: the loop had gone round once.
+        self._loop_closed_wall: float | None = None
         self._anchor = (0.0, 0)
         self._last_clock_wall = -math.inf
         #: Newest /clock stamp the rate limit held back; tick() sends it once the limit allows.
@@ -228,7 +230,7 @@ class PlantNode(EdtNode):
             self._applied_ohm = msg.res_u_applied_ohm
             self._applied_step = 0
             self._phase = "running"
-            self._anchor = (time.monotonic(), 0)
+            self._anchor = (self._close_loop(), 0)
             self.get_logger().info("loop closed: free-running")
             return
         if self._phase == "finished" and self._applied_step < msg.step <= self._step:
@@ -245,6 +247,8 @@ class PlantNode(EdtNode):
             return
         self._applied_ohm = msg.res_u_applied_ohm
         self._applied_step = msg.step
+        if msg.step == 0:
+            self._close_loop()
         if self._lockstep:
             if msg.step < self._step:
                 # the answer to a step the plant has already left after lockstep_timeout_s: the
@@ -254,6 +258,11 @@ class PlantNode(EdtNode):
                 self._finish()
             else:
                 self._advance()
+
+    def _close_loop(self) -> float:
+        """Note the wall time the loop closed (the actuator state of step 0 is in); returns it."""
+        self._loop_closed_wall = time.monotonic()
+        return self._loop_closed_wall
 
     def _advance(self) -> None:
         self._last_step_wall = time.monotonic()
@@ -282,13 +291,20 @@ class PlantNode(EdtNode):
 
     def _finish(self) -> None:
         self._phase = "finished"
-        wall = time.monotonic() - self._started_wall
+        now = time.monotonic()
+        wall = now - self._started_wall
+        # Steps 1..N, after the first round trip: that one waits for the controller's and the
+        # actuator's join gates (join_settle_s each) and the first deliveries on new links.
+        loop_wall = math.nan if self._loop_closed_wall is None else now - self._loop_closed_wall
         x, x_dot, y, y_dot = self._plant.state
         # The loop's own rate and end state, for a run without observers (the DDS benchmark).
-        self.diagnostics.set(wall_time_s=wall, steps_per_s=self._step / wall if wall > 0.0 else math.inf,
+        self.diagnostics.set(wall_time_s=wall, steps_per_s=_rate(self._step, wall),
+                             closed_loop_wall_time_s=loop_wall,
+                             closed_loop_steps_per_s=_rate(self._step, loop_wall),
                              final_x_m=x, final_y_m=y, final_x_dot_m_s=x_dot, final_y_dot_m_s=y_dot)
         self.get_logger().info(f"finished: {self._step} steps to t = {self._step * self._period:g} s "
-                               f"in {wall:.3f} s wall ({self._step / max(wall, 1e-9):.0f} steps/s)")
+                               f"in {wall:.3f} s wall ({self._step / max(wall, 1e-9):.0f} steps/s; "
+                               f"{_rate(self._step, loop_wall):.0f} steps/s after the first round trip)")
 
     def _fail(self, message: str) -> None:
         self._phase = "failed"
@@ -336,6 +352,11 @@ class PlantNode(EdtNode):
             self._publish_pending_clock()
         self.diagnostics.set(phase=self._phase, step=self._step, applied_step=self._applied_step)
         super().tick()
+
+
+def _rate(steps: int, wall_s: float) -> float:
+    """Steps per wall second (inf for no wall time, NaN for an unknown one)."""
+    return steps / wall_s if wall_s > 0.0 else (math.nan if math.isnan(wall_s) else math.inf)
 
 
 def main(argv: list[str] | None = None) -> int:

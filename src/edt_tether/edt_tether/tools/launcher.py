@@ -139,6 +139,8 @@ class LaunchOutcome:
     notes: list[str] = field(default_factory=list)
     events: list[str] = field(default_factory=list)
     """What the supervision did, in order: kills, exits, respawns (with sim time and wall time)."""
+    diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
+    """The newest /diagnostics values of each node (node name -> key -> value text)."""
 
     @property
     def exit_code(self) -> int:
@@ -679,7 +681,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         summary["res_u_commanded_min_ohm"] = law_min_ohm
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events)
-    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
+    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events,
+                         dict(observer.diagnostics))
 
 
 def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
