@@ -14,9 +14,15 @@
   10 -> 50 ohm, quadrant 3, 60,000 s at a 10 s period: 6,001 control steps) on the three real
   nodes started as ``edt launch`` starts them, with ``observer_count: 0``: the plant's RK4
   period, the controller's exact Eq. (33) solve, the actuator model and every message check, on
-  the same three processes and hops as the relay. The plant reports its own wall time (state 0
-  out to the last actuator state in, so start-up is excluded) and end state on /diagnostics;
-  the run counts only if it reached the last step at the offline simulate() end state (1e-6 m).
+  the same three processes and hops as the relay. The plant reports its own rate and end
+  state on /diagnostics; the run counts only if it reached the last step at the offline
+  simulate() end state (1e-6 m). The targets take the closed-loop rate: steps 1..6000, from
+  the actuator state of step 0 in to the last one in, as the relay is timed only after its
+  warm-up (the nodes get no warm-up: their first 200 steps are in, so the comparison leans
+  against them). The rate from state 0 out is printed beside it: its first round trip waits
+  for the controller's and the actuator's join gates (``join_settle_s`` 0.2 s each, issue 5:
+  a (re)joining node answers only the newest sample of its first burst), which alone is
+  0.4 s of a ~5 s run, ~8 % of the rate, and is start-up, not control steps.
 - lockstep, ``edt launch`` (printed, 500 steps/s target only): the same run through
   :func:`run_launch`, whose observer takes every message of the three topics (the launcher's
   record of the run). That is a fourth process and a second reliable reader behind every
@@ -39,7 +45,14 @@ step is about the wall time per step (CPU-bound, not latency-bound). Measured pe
 controller 200-230, actuator 170-210, Fast DDS receive + event threads 50-70 us each; a relay
 hop's main thread takes ~145 us. In-process timing of the callbacks without DDS: plant ~48 us
 (RK4 period + the published quantities' arc solve + message), controller ~33 (checks +
-Eq. (33)), actuator ~21, ticks ~5. py-spy: ``Publisher.publish`` (Fast DDS synchronous write
+Eq. (33)), actuator ~21, ticks ~5. Again on 2026-12-13 (10 s windows of long runs): relay main
+threads 138-168 us a hop at ~1,600 round trips/s, nodes alone plant 268, controller 240,
+actuator 226 at 1,140 steps/s; in-process, plant 47.5, controller 36.8, actuator 21.5, the three
+ticks 11.6 (each including its publish, ~20 us without a reader). The nodes' extra main-thread
+time over the relay (~60-120 us a node) is about twice what their callbacks cost in a hot
+loop in one process; likely because in the ring every process wakes on a core whose caches
+the others have just used, and the nodes' working set (model, law, numpy) is far larger than
+the relay's. py-spy: ``Publisher.publish`` (Fast DDS synchronous write
 and the shared-memory wake-up of the reader) 25-50 % of every main thread, the take and
 conversion of the incoming message to Python ~15 %. Tried and measured back to back, no
 measurable change (machine noise here is +-20 %): /clock at 100 Hz against none, writer depth
@@ -241,14 +254,19 @@ def _final_gap_m(final_state: tuple[float, ...], offline: tuple[float, ...]) -> 
     return max(abs(final_state[0] - offline[0]), abs(final_state[2] - offline[2]))
 
 
-def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> float:
-    """Control steps per second of the three nodes alone (``observer_count: 0``) on Fig. 8.
+def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> tuple[float, float]:
+    """Control steps per second of the three nodes alone (``observer_count: 0``) on Fig. 8:
+    ``(closed loop, from state 0)``.
 
-    Started as ``edt launch`` starts them, with nobody on the loop topics: the rate and the end
-    state are the plant's own, from its final /diagnostics (``wall_time_s`` from publishing state
-    0 to receiving the last actuator state; ``final_*``). The only other reader is this
-    process's, on /diagnostics (a few messages per run). 0 for a run that did not end at the
-    last step with the offline final state (within POSITION_TOLERANCE_M).
+    Started as ``edt launch`` starts them, with nobody on the loop topics: the rates and the end
+    state are the plant's own, from its final /diagnostics. Closed loop (the targets):
+    ``closed_loop_steps_per_s``, steps 1..N from the actuator state of step 0 in to the last
+    one in, as the relay is timed after its warm-up. From state 0: ``wall_time_s`` from
+    publishing state 0, so it also holds the first round trip, which waits for the controller's
+    and the actuator's join gates (``join_settle_s``, 0.2 s each) and the first deliveries on
+    new links. The only other reader is this process's, on /diagnostics (a few messages per
+    run). ``(0, 0)`` for a run that did not end at the last step with the offline final state
+    (within POSITION_TOLERANCE_M).
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -299,13 +317,13 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     if plant.get("phase") != "finished" or int(plant.get("step", -1)) != final_step:
         print(f"  lockstep alone incomplete: plant at step {plant.get('step')} of {final_step}, phase "
               f"{plant.get('phase')!r}, errors {errors}", file=sys.stderr)
-        return 0.0
+        return 0.0, 0.0
     final_state = tuple(float(plant[f"final_{key}"]) for key in ("x_m", "x_dot_m_s", "y_m", "y_dot_m_s"))
     gap_m = _final_gap_m(final_state, offline)
     if gap_m > POSITION_TOLERANCE_M:
         print(f"  lockstep alone ended {gap_m:.3g} m from the offline final state", file=sys.stderr)
-        return 0.0
-    return (final_step + 1) / float(plant["wall_time_s"])
+        return 0.0, 0.0
+    return float(plant["closed_loop_steps_per_s"]), (final_step + 1) / float(plant["wall_time_s"])
 
 
 def run_lockstep_observed(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> float:
@@ -355,26 +373,33 @@ def main() -> int:
     from edt_tether.simulation import simulate
 
     offline = simulate(Scenario()).states[-1]
-    runs: dict[str, list[float]] = {"relay": [], "extras": [], "alone": [], "observed": []}
+    runs: dict[str, list[float]] = {"relay": [], "extras": [], "alone": [], "alone from state 0": [],
+                                    "observed": []}
     with tempfile.TemporaryDirectory(prefix="bench_dds_") as log_dir:
         # Interleaved, so that a load change on the shared machine hits every kind of run alike.
         for repeat in range(args.repeats):
             runs["relay"].append(run_relay(args.relay_steps, log_dir, args.domain_id))
             runs["extras"].append(run_relay(args.relay_steps, log_dir, args.domain_id, extras=True))
-            runs["alone"].append(run_lockstep_alone(str(Path(log_dir) / f"alone{repeat}"),
-                                                    args.domain_id + 1, offline))
+            closed_loop, from_state_0 = run_lockstep_alone(str(Path(log_dir) / f"alone{repeat}"),
+                                                           args.domain_id + 1, offline)
+            runs["alone"].append(closed_loop)
+            runs["alone from state 0"].append(from_state_0)
             runs["observed"].append(run_lockstep_observed(str(Path(log_dir) / f"observed{repeat}"),
                                                           args.domain_id + 2, offline))
-    relay, extras, alone, observed = (max(rates) for rates in runs.values())
+    relay, extras, alone, alone_from_0, observed = (max(rates) for rates in runs.values())
     print(f"Fig. 8 lockstep over DDS vs a raw rclpy relay of the same three hops, best of {args.repeats} "
           f"(all runs: {', '.join(f'{kind} {_rates(rates)}' for kind, rates in runs.items())})")
     print(f"  raw relay (3 processes, ring):                   {relay:8.0f} round trips/s")
     print(f"  relay + /clock + observer (diagnostic):          {extras:8.0f} round trips/s")
     print(f"  lockstep, the 3 nodes alone (targets):           {alone:8.0f} steps/s "
-          f"({100.0 * alone / relay:.1f} % of the relay)")
+          f"({100.0 * alone / relay:.1f} % of the relay; closed loop, steps 1..N)")
+    print(f"  the same runs from state 0 (join gates, start):  {alone_from_0:8.0f} steps/s "
+          f"({100.0 * alone_from_0 / relay:.1f} % of the relay)")
     print(f"  lockstep, edt launch (3 nodes + observer):       {observed:8.0f} steps/s "
           f"({100.0 * observed / relay:.1f} % of the relay, "
           f"{100.0 * observed / extras:.1f} % of relay + extras)")
+    ratios = [100.0 * a / r for a, r in zip(runs["alone"], runs["relay"], strict=True) if r > 0.0]
+    print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %")
     print(f"  bound: {BOUND}")
     checks = {"every lockstep run complete and at the offline final state":
               min(runs["alone"] + runs["observed"]) > 0.0,
