@@ -270,7 +270,7 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-    from edt_tether.nodes.common import DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, make_executor
+    from edt_tether.nodes.common import DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, close_context, make_executor
     from edt_tether.scenario import Scenario
     from edt_tether.tools.launcher import (
         node_parameters,
@@ -298,6 +298,7 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     processes = []
+    node = executor = None
     try:
         node = Node("bench_diagnostics", context=context, start_parameter_services=False,
                     enable_rosout=False)
@@ -313,7 +314,7 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
             executor.spin_once(timeout_sec=0.1)
     finally:
         stop_nodes(processes)
-        rclpy.try_shutdown(context=context)
+        close_context(context, [] if node is None else [node], executor)
     if plant.get("phase") != "finished" or int(plant.get("step", -1)) != final_step:
         print(f"  lockstep alone incomplete: plant at step {plant.get('step')} of {final_step}, phase "
               f"{plant.get('phase')!r}, errors {errors}", file=sys.stderr)

@@ -45,6 +45,7 @@ from edt_tether.nodes.common import (
     OBSERVER_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
+    close_context,
 )
 from edt_tether.tools import launcher
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -196,10 +197,9 @@ class RosProbe:
             pass
 
     def close(self) -> None:
-        self.context.try_shutdown()
+        self.context.try_shutdown()  # ends the spin thread's loop
         self._thread.join(5.0)
-        self.executor.shutdown(1.0)
-        self.node.destroy_node()
+        close_context(self.context, [self.node], self.executor)
 
     def record(self, topic: str, msg_type: type) -> list[Any]:
         """Keep every message of ``topic`` in the returned list.

@@ -390,6 +390,24 @@ def make_executor(context: Context | None = None) -> Executor:
     return SingleThreadedExecutor(context=context)
 
 
+def close_context(context: Context, nodes: Iterable[Node] = (), executor: Executor | None = None) -> None:
+    """Tear down an in-process rclpy context now: ``executor``, ``nodes``, then the context.
+
+    ``context.try_shutdown()`` alone leaves the DDS participant alive (its threads, sockets and
+    readers) until the garbage collector frees the nodes and the context handle: measured, each
+    ``run_launch`` in one process left 8 threads and 11 file descriptors behind, and the
+    observer's stale readers on the same domain matched the next run's writers, which then
+    delivered every sample to them too (the third run of a benchmark invocation at ~500 steps/s
+    against ~1000 for the first).
+    """
+    if executor is not None:
+        executor.shutdown(timeout_sec=1.0)
+    for node in nodes:
+        node.destroy_node()
+    context.try_shutdown()
+    context.destroy()
+
+
 def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | None = None) -> int:
     """``main()`` of a node: init with the package defaults, spin, exit cleanly.
 

@@ -100,6 +100,8 @@ def graph_node(purpose: str) -> Iterator[Any]:
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
 
+    from edt_tether.nodes.common import close_context
+
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = None
@@ -108,9 +110,7 @@ def graph_node(purpose: str) -> Iterator[Any]:
                                  start_parameter_services=False)
         yield node
     finally:
-        if node is not None:
-            node.destroy_node()
-        context.try_shutdown()
+        close_context(context, [] if node is None else [node])
 
 
 def _endpoints(node: Any, infos: Sequence[Any]) -> tuple[Endpoint, ...]:

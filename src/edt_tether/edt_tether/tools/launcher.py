@@ -139,8 +139,6 @@ class LaunchOutcome:
     notes: list[str] = field(default_factory=list)
     events: list[str] = field(default_factory=list)
     """What the supervision did, in order: kills, exits, respawns (with sim time and wall time)."""
-    diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
-    """The newest /diagnostics values of each node (node name -> key -> value text)."""
 
     @property
     def exit_code(self) -> int:
@@ -515,7 +513,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from edt_tether.nodes.common import make_executor
+    from edt_tether.nodes.common import close_context, make_executor
 
     # A scenario with no equilibrium fails here, before any process starts.
     setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario or Scenario())
@@ -551,6 +549,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     kill_steps = [math.ceil(fault.at_s / scenario.control_period_s - 1e-9) for fault in kills]
     killed: dict[str, float] = {}
     recorder = None
+    observer = executor = None
     try:
         observer = _Observer(context, plan.observed_topic("/edt/tether_state"))
         if record_path is not None:
@@ -663,7 +662,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         if recorder is not None:
             recorder.stop()
         codes = stop_nodes(processes + injectors)
-        rclpy.try_shutdown(context=context)
+        close_context(context, [] if observer is None else [observer.node], executor)
     result, missing, first = _fill_result(observer, setup, failure, contiguous=mode == "lockstep",
                                           fill_gaps=plan.faulty)
     if missing:
@@ -681,8 +680,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         summary["res_u_commanded_min_ohm"] = law_min_ohm
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events)
-    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events,
-                         dict(observer.diagnostics))
+    return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
 
 
 def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
