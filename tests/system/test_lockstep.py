@@ -14,9 +14,12 @@ import pytest
 from edt_tether.scenario import Scenario
 from edt_tether.simulation import simulate
 from edt_tether.tools.launcher import run_launch
-from system_harness import TAG_VARIABLE
+from system_harness import START_TIMEOUT_S, TAG_VARIABLE, start_loop, wait_until
 
 POSITION_TOLERANCE_M = 1.0e-6
+#: The controller's and the actuator's join_settle_s (their config defaults): the first round
+#: trip waits for both gates.
+JOIN_SETTLE_S = 0.2
 VELOCITY_TOLERANCE_M_S = 1.0e-9
 
 
@@ -48,12 +51,22 @@ def test_fig8_lockstep_over_dds_matches_edt_simulate(ros, monkeypatch: pytest.Mo
                 "res_total_max_ohm", "res_u_commanded_min_ohm"):
         assert ros_summary[key] == pytest.approx(offline_summary[key], abs=1e-6), key
     assert ros_summary["infeasible_command_count"] == offline_summary["infeasible_command_count"]
-    # The plant's own timing: the first round trip waits for both join gates (0.2 s each, the
-    # nodes' defaults), so the closed loop (steps 1..6000) is at least 0.4 s shorter.
-    plant = outcome.diagnostics["plant_node"]
-    wall_s, loop_wall_s = float(plant["wall_time_s"]), float(plant["closed_loop_wall_time_s"])
-    assert 0.0 < loop_wall_s <= wall_s - 2 * 0.2
-    assert float(plant["closed_loop_steps_per_s"]) == pytest.approx(6000 / loop_wall_s, rel=1e-12)
-    assert float(plant["steps_per_s"]) == pytest.approx(6000 / wall_s, rel=1e-12)
     # Every node stopped on the launcher's SIGINT with status 0 (clean shutdown, no crash).
     assert outcome.node_exit_codes == {"plant_node": 0, "controller_node": 0, "actuator_node": 0}
+
+
+def test_plant_reports_its_rate_with_and_without_the_first_round_trip(ros) -> None:
+    """The plant's final /diagnostics: the rate from state 0 out and the closed-loop rate (steps
+    1..N from the actuator state of step 0 in), which the DDS benchmark compares with its relay."""
+    steps = 200
+    loop = start_loop(ros, Scenario(duration_s=steps * 10.0))
+    plant = loop.diagnostics
+    wait_until(lambda: plant.get("plant_node", {}).get("phase") == "finished", START_TIMEOUT_S + 30.0,
+               "the plant's final /diagnostics", ros.processes)
+    values = plant["plant_node"]
+    wall_s, loop_wall_s = float(values["wall_time_s"]), float(values["closed_loop_wall_time_s"])
+    assert len({m.step for m in loop.actuator_states}) == steps + 1
+    # the first round trip holds both join gates, so the closed loop is at least that much shorter
+    assert 0.0 < loop_wall_s <= wall_s - 2 * JOIN_SETTLE_S
+    assert float(values["closed_loop_steps_per_s"]) == pytest.approx(steps / loop_wall_s, rel=1e-12)
+    assert float(values["steps_per_s"]) == pytest.approx(steps / wall_s, rel=1e-12)
