@@ -49,11 +49,13 @@ def test_controller_killed_at_10000_s_and_respawned_completes_fig8(ros, monkeypa
     assert 1000 <= missing[0] <= 1100
     assert missing == list(range(missing[0], missing[-1] + 1)), "the gap is not one stretch"
     assert summary["missing_steps"] == len(missing)
-    # each missing step cost the plant one lockstep timeout
+    # each missing step cost the plant one lockstep timeout, except perhaps the first: a command
+    # the controller wrote just before its SIGKILL can reach the actuator (which answers it) and
+    # not the launcher's reader (seen once in ~20 runs: 3 timeouts for 4 missing steps)
     plant = [kv for m in messages["/diagnostics"] for s in m.status if s.name == "plant_node"
              for kv in s.values]
     timeouts = max(int(kv.value) for kv in plant if kv.key == "lockstep_timeouts")
-    assert timeouts >= len(missing)
+    assert timeouts >= len(missing) - 1
     # the respawned controller answered the newest state only, not the history it received
     first_after = next(m for m in commands if m.step > missing[-1])
     assert first_after.step == missing[-1] + 1
