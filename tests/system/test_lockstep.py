@@ -17,10 +17,10 @@ from edt_tether.tools.launcher import run_launch
 from system_harness import START_TIMEOUT_S, TAG_VARIABLE, start_loop, wait_until
 
 POSITION_TOLERANCE_M = 1.0e-6
+VELOCITY_TOLERANCE_M_S = 1.0e-9
 #: The controller's and the actuator's join_settle_s (their config defaults): the first round
 #: trip waits for both gates.
 JOIN_SETTLE_S = 0.2
-VELOCITY_TOLERANCE_M_S = 1.0e-9
 
 
 def test_fig8_lockstep_over_dds_matches_edt_simulate(ros, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -296,15 +296,15 @@ class PlantNode(EdtNode):
         # Steps 1..N, after the first round trip: that one waits for the controller's and the
         # actuator's join gates (join_settle_s each) and the first deliveries on new links.
         loop_wall = math.nan if self._loop_closed_wall is None else now - self._loop_closed_wall
+        rate, loop_rate = _rate(self._step, wall), _rate(self._step, loop_wall)
         x, x_dot, y, y_dot = self._plant.state
         # The loop's own rate and end state, for a run without observers (the DDS benchmark).
-        self.diagnostics.set(wall_time_s=wall, steps_per_s=_rate(self._step, wall),
-                             closed_loop_wall_time_s=loop_wall,
-                             closed_loop_steps_per_s=_rate(self._step, loop_wall),
+        self.diagnostics.set(wall_time_s=wall, steps_per_s=rate, closed_loop_wall_time_s=loop_wall,
+                             closed_loop_steps_per_s=loop_rate,
                              final_x_m=x, final_y_m=y, final_x_dot_m_s=x_dot, final_y_dot_m_s=y_dot)
         self.get_logger().info(f"finished: {self._step} steps to t = {self._step * self._period:g} s "
-                               f"in {wall:.3f} s wall ({self._step / max(wall, 1e-9):.0f} steps/s; "
-                               f"{_rate(self._step, loop_wall):.0f} steps/s after the first round trip)")
+                               f"in {wall:.3f} s wall ({rate:.0f} steps/s; "
+                               f"{loop_rate:.0f} steps/s after the first round trip)")
 
     def _fail(self, message: str) -> None:
         self._phase = "failed"
