@@ -97,8 +97,9 @@ def test_maneuver_action_goal_round_trip(ros) -> None:
     assert all(0.0 <= p <= 1.0 for p in progress)
     assert progress == sorted(progress) and progress[-1] == 1.0
     # The goal's clock starts at its first state: feedback every 20 states is at 190 s, 390 s, ...
-    # (later if a state was skipped), not at the law's old start time.
+    # (later if a state was skipped), not at the law's old start time. Feedback is sent before the
+    # end check, so after a skipped state the last one is the final state's (seen in CI: 11,000 s).
     assert 190.0 <= sim_times[0] <= 390.0
-    assert sim_times == sorted(sim_times) and last_feedback_s <= sim_times[-1] < 11000.0
+    assert sim_times == sorted(sim_times) and last_feedback_s <= sim_times[-1] <= MANEUVER.duration_s
     assert all(math.isfinite(f.x_error_m) and math.isfinite(f.y_error_m) for f in feedback)
     assert loop.states[-1].step > goal_step
