@@ -70,9 +70,10 @@ class _Loop:
         self.publisher = self.probe.publisher(TETHER_STATE_TOPIC, TetherState)
         self.sent: list[TetherState] = []
 
-    def send(self, step: int, status: int = TetherState.STATUS_OK, status_message: str = "",
-             applied_offset_ohm: float = 0.0, x_offset_m: float = 0.0) -> ResistanceCommand:
-        """State ``step`` (applied = the previous command + offset); the command answering it."""
+    def state(self, step: int, status: int = TetherState.STATUS_OK, status_message: str = "",
+              applied_offset_ohm: float = 0.0, x_offset_m: float = 0.0) -> TetherState:
+        """State ``step`` at the start equilibrium (+ ``x_offset_m``); applied = the previous
+        command + offset."""
         previous = self.commands[-1].res_u_ohm if self.commands else self.start.res_u_ohm
         applied = previous + applied_offset_ohm
         ev = self.evaluation
@@ -83,6 +84,12 @@ class _Loop:
                           status=status, status_message=status_message)
         msg.header.stamp = to_stamp(step * PERIOD_S)
         msg.header.frame_id = "orbital"
+        return msg
+
+    def send(self, step: int, status: int = TetherState.STATUS_OK, status_message: str = "",
+             applied_offset_ohm: float = 0.0, x_offset_m: float = 0.0) -> ResistanceCommand:
+        """State ``step`` (see :meth:`state`); the command answering it."""
+        msg = self.state(step, status, status_message, applied_offset_ohm, x_offset_m)
         self.publisher.publish(msg)
         self.sent.append(msg)
         wait_until(lambda: self.commands and self.commands[-1].step == step, 10.0,

@@ -129,6 +129,9 @@ def test_controller_node_warn_on_a_nan_state_and_error_on_divergence(ros) -> Non
     ros.processes.start_node("controller_node", extra=DIAGNOSTICS_PERIOD_ARGS)
     log.wait_for(ros, "an OK status", lambda level, message, values: level == OK)
     states = _publisher_matched(ros, log, TETHER_STATE_TOPIC, TetherState)
+    # The actuator's place: the controller answers its first valid state only once its command
+    # writer has a reader (the NaN state is refused without one).
+    commands = log.probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
 
     mark = len(log.statuses)
     states.publish(_state(0, math.nan, start.y_m))
@@ -147,6 +150,8 @@ def test_controller_node_warn_on_a_nan_state_and_error_on_divergence(ros) -> Non
     assert message == (f"diverged: A is more than {limit_m:.0f} m from the target equilibrium at "
                        f"t = {PERIOD_S:g} s")
     assert values["last_step"] == "0"  # the far state got no command
+    wait_until(lambda: bool(commands), 5.0, "the command of step 0", ros.processes)
+    assert [c.step for c in commands] == [0]
 
     mark = len(log.statuses)
     states.publish(_state(2, math.nan, start.y_m))

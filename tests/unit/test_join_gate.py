@@ -45,3 +45,45 @@ def test_join_gate_holds_a_bounded_burst() -> None:
     time.sleep(0.02)
     processed: list[_Msg] = []
     assert gate.release(lambda m: m.ok, processed.append) == 2 * LOOP_WRITER_DEPTH - 1
+
+
+def test_join_gate_holds_until_its_writer_has_matched_every_reader() -> None:
+    """The second condition: with ``ready`` false the window's end releases nothing."""
+    matched = {"readers": 1}
+    gate = JoinGate(settle_s=0.0, ready=lambda: matched["readers"] >= 2)
+    assert not gate.is_open  # no window, but a reader to wait for: step 0 is held
+    assert not gate.admit(_Msg(step=0, ok=True))
+    assert not gate.admit(_Msg(step=1, ok=True))
+    processed: list[_Msg] = []
+    time.sleep(0.01)
+    assert gate.release(lambda m: m.ok, processed.append) == 0
+    assert processed == [] and not gate.is_open and gate.newest_held_step() == 1
+    assert gate.held_for_s() >= 0.01
+    matched["readers"] = 2
+    assert gate.release(lambda m: m.ok, processed.append) == 1
+    assert [m.step for m in processed] == [1] and gate.is_open and gate.held_for_s() == 0.0
+
+
+def test_join_gate_needs_both_the_window_and_the_readers() -> None:
+    gate = JoinGate(settle_s=0.05, ready=lambda: True)
+    gate.admit(_Msg(step=0, ok=True))
+    processed: list[_Msg] = []
+    assert gate.release(lambda m: m.ok, processed.append) == 0 and processed == []
+    time.sleep(0.06)
+    gate.release(lambda m: m.ok, processed.append)
+    assert [m.step for m in processed] == [0]
+
+
+def test_join_gate_refuses_invalid_samples_without_waiting_for_the_readers() -> None:
+    """A refusal sends nothing: after the window it goes to the callback while valid ones wait."""
+    gate = JoinGate(settle_s=0.01, ready=lambda: False)
+    for msg in (_Msg(step=0, ok=True), _Msg(step=1, ok=False)):
+        gate.admit(msg)
+    processed: list[_Msg] = []
+    assert gate.release(lambda m: m.ok, processed.append) == 0 and processed == []  # in the window
+    time.sleep(0.02)
+    assert gate.release(lambda m: m.ok, processed.append) == 0
+    assert [m.step for m in processed] == [1] and gate.newest_held_step() == 0 and not gate.is_open
+    gate.admit(_Msg(step=2, ok=False))  # arrives while the readers are missing
+    gate.release(lambda m: m.ok, processed.append)
+    assert [m.step for m in processed] == [1, 2] and gate.newest_held_step() == 0

@@ -18,4 +18,5 @@ actuator_node:
     safe_behaviour: hold                 # hold | ramp (to safe_res_u_ohm)
     safe_res_u_ohm: 10.0                 # ramp target: the Fig. 8 start equilibrium's Res_u [ohm]
     join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
+    observer_count: 0                    # extra readers (launcher, recorder) to match before the first answer
     diagnostics_period_s: 1.0            # [s] wall time

@@ -26,6 +26,7 @@ controller_node:
     actuator_mismatch_ohm: 1.0           # |commanded - applied| beyond this is a mismatch [ohm]
     actuator_mismatch_time_s: 300.0      # a mismatch this long is ERROR (0: check off) [s sim]
     join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
+    observer_count: 0                    # extra readers (launcher, recorder) to match before the first answer
     diagnostics_period_s: 1.0            # [s] wall time
     # Physical parameters of the tether system (read-only; defaults: the paper, Sec. III and Appendix)
     tether:

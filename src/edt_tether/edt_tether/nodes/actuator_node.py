@@ -63,6 +63,7 @@ from edt_tether.nodes.common import (
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
     JOIN_SETTLE_SPEC,
+    OBSERVER_COUNT_SPEC,
     ConfigError,
     NodeParameters,
     ParamSpec,
@@ -105,6 +106,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("safe_res_u_ohm", float, "watchdog ramp target (default: the Fig. 8 start "
               "equilibrium's Res_u)", "ohm", 0.0, 1.0e5),
     JOIN_SETTLE_SPEC,
+    OBSERVER_COUNT_SPEC,
     DIAGNOSTICS_SPEC,
 )
 
@@ -135,7 +137,8 @@ class ActuatorNode(EdtNode):
         self.diagnostics.set(watchdog_active=False)
         self._state_pub = self.create_publisher(ActuatorState, ACTUATOR_STATE_TOPIC, LOOP_PUB_QOS)
         self.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.join_gated(
-            self._on_command, lambda msg: self._invalid_command(msg) is None, values["join_settle_s"]),
+            self._on_command, lambda msg: self._invalid_command(msg) is None, values["join_settle_s"],
+            self._state_pub, 1 + values["observer_count"]),
             LOOP_SUB_QOS)
         self._report()
         self.get_logger().info(f"{scenario.actuator} actuator ready at {self._pot.applied_ohm:g} ohm")

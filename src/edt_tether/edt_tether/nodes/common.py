@@ -166,22 +166,34 @@ class StepSequence:
 
 
 class JoinGate:
-    """A node's first samples on a loop topic, held for ``settle_s`` (wall) and then sorted out.
+    """A node's first samples on a loop topic, held until the node may answer, then sorted out.
 
-    The loop writers are transient-local with a history of :data:`LOOP_WRITER_DEPTH`: a node
-    that (re)joins a running loop, a respawned controller or actuator, first receives up to
-    1000 old samples in one burst. Answering each would replay the past: the controller would
-    command old states, the actuator would drive its wiper through old commands. So the first
-    sample opens a window of ``settle_s``; every sample of the window is held, and at its end
-    (:meth:`release`, from the node's main loop) each invalid one goes to the callback (which
-    refuses and counts it, as always), only the valid one with the newest step is processed,
-    and the older valid ones are counted as superseded, never applied. At a normal start the
-    window holds just step 0, which is then answered ``settle_s`` late. ``settle_s = 0``: off.
+    Two conditions open the gate; until both hold, every sample is held:
+
+    - ``settle_s`` (wall) since the first sample. The loop writers are transient-local with a
+      history of :data:`LOOP_WRITER_DEPTH`: a node that (re)joins a running loop, a respawned
+      controller or actuator, first receives up to 1000 old samples in one burst. Answering
+      each would replay the past: the controller would command old states, the actuator would
+      drive its wiper through old commands. ``settle_s = 0``: no window.
+    - ``ready()``, if given: the node's own loop writer has matched every reader it expects
+      (the next node and ``observer_count`` observers). A DDS writer sends a sample only to
+      the readers it has matched; what it wrote before a reader matched reaches that reader
+      only through the transient-local history, which Fast DDS does not deliver reliably
+      (Fast-DDS issue 3822). Seen under load: the controller's writer matched the launcher's
+      reader 2.2 s after the actuator's, and none of the 172 commands written in between
+      ever reached the launcher.
+
+    Then (:meth:`release`, from the node's main loop) each invalid held sample goes to the
+    callback (which refuses and counts it, as always; after the window it does not wait for
+    the readers), only the valid one with the newest step is processed, and the older valid
+    ones are counted as superseded, never applied. At a normal start the gate holds just
+    step 0, which is then answered once both conditions hold.
     """
 
-    def __init__(self, settle_s: float) -> None:
+    def __init__(self, settle_s: float, ready: Callable[[], bool] | None = None) -> None:
         self.settle_s = settle_s
-        self.is_open = settle_s <= 0.0
+        self.ready = ready
+        self.is_open = settle_s <= 0.0 and ready is None
         self._held: list[Any] = []
         self._first_wall: float | None = None
 
@@ -195,10 +207,27 @@ class JoinGate:
             self._held.append(msg)
         return False
 
+    def held_for_s(self) -> float:
+        """Wall time since the first sample of the window (0 if none is held)."""
+        return 0.0 if not self._held or self._first_wall is None else time.monotonic() - self._first_wall
+
+    def newest_held_step(self) -> int | None:
+        return max((msg.step for msg in self._held), default=None)
+
     def release(self, is_valid: Callable[[Any], bool], process: Callable[[Any], None]) -> int:
-        """At the end of the window: ``process`` the invalid samples and the newest valid one;
-        returns how many valid ones were superseded (0 before the window ends)."""
-        if self.is_open or self._first_wall is None or time.monotonic() - self._first_wall < self.settle_s:
+        """Once both conditions hold: ``process`` the invalid samples and the newest valid one;
+        returns how many valid ones were superseded (0 before). After the window, while the
+        readers are missing, invalid samples are processed (refused and counted) at once: a
+        refusal sends nothing, so it need not wait for them."""
+        if self.is_open or self.held_for_s() < self.settle_s:
+            return 0
+        if self.ready is not None and not self.ready():
+            validity = [is_valid(msg) for msg in self._held]
+            if not all(validity):
+                refused = [msg for msg, ok in zip(self._held, validity, strict=True) if not ok]
+                self._held = [msg for msg, ok in zip(self._held, validity, strict=True) if ok]
+                for msg in refused:
+                    process(msg)
             return 0
         self.is_open = True
         held, self._held = self._held, []
@@ -301,7 +330,8 @@ class EdtNode(Node):
     def __init__(self, node_name: str) -> None:
         super().__init__(node_name)
         self.diagnostics = Diagnostics(self, 1.0)
-        self._gates: list[tuple[JoinGate, Callable[[Any], bool], Callable[[Any], None]]] = []
+        self._gates: list[tuple[JoinGate, Callable[[Any], bool], Callable[[Any], None], Any, int]] = []
+        self._wait_logs = 0
         self._activity = 0
         self._seen_activity = 0
         self._last_activity_wall = time.monotonic()
@@ -322,12 +352,15 @@ class EdtNode(Node):
         return guarded
 
     def join_gated(self, callback: Callable[[Any], None], is_valid: Callable[[Any], bool],
-                   settle_s: float) -> Callable[[Any], None]:
+                   settle_s: float, writer: Any = None, readers: int = 1) -> Callable[[Any], None]:
         """``callback`` guarded and behind a :class:`JoinGate` of ``settle_s``, which :meth:`tick`
-        releases; ``is_valid`` tells the samples the callback would accept by their fields."""
-        gate = JoinGate(settle_s)
+        releases; ``is_valid`` tells the samples the callback would accept by their fields. With
+        ``writer`` (the publisher of the node's answers), the gate also waits until it has
+        matched ``readers`` subscriptions."""
+        ready = None if writer is None else (lambda: writer.get_subscription_count() >= readers)
+        gate = JoinGate(settle_s, ready)
         guarded = self.guard(callback)
-        self._gates.append((gate, is_valid, guarded))
+        self._gates.append((gate, is_valid, guarded, writer, readers))
 
         def gated(msg: Any) -> None:
             if gate.admit(msg):
@@ -336,13 +369,28 @@ class EdtNode(Node):
         gated.__name__ = callback.__name__
         return gated
 
+    #: A gate that holds the first sample this long (wall) for its writer's readers says so in the
+    #: log, again every ``WAIT_LOG_PERIOD_S``.
+    WAIT_LOG_AFTER_S = 2.0
+    WAIT_LOG_PERIOD_S = 10.0
+
     def _release_gates(self) -> None:
-        for gate, is_valid, guarded in self._gates:
+        for gate, is_valid, guarded, writer, readers in self._gates:
             superseded = gate.release(is_valid, guarded)
             if superseded:
                 self.diagnostics.count("superseded_on_join", superseded)
                 self.get_logger().info(f"joined a running loop: {superseded} older samples of "
                                        f"{guarded.__name__} superseded by the newest one")
+            if writer is None or gate.held_for_s() < (self.WAIT_LOG_AFTER_S
+                                                       + self._wait_logs * self.WAIT_LOG_PERIOD_S):
+                continue
+            matched = writer.get_subscription_count()
+            if matched < readers:
+                self._wait_logs += 1
+                self.get_logger().warning(
+                    f"holding step {gate.newest_held_step()} for {gate.held_for_s():.1f} s: "
+                    f"{writer.topic_name} has matched {matched} of its {readers} readers "
+                    "(observer_count + 1); the node answers once every one has matched")
         self._gates = [entry for entry in self._gates if not entry[0].is_open]
 
     def reject(self, what: str, reason: str) -> None:

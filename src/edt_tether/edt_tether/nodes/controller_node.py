@@ -87,6 +87,7 @@ from edt_tether.nodes.common import (
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
     JOIN_SETTLE_SPEC,
+    OBSERVER_COUNT_SPEC,
     TETHER_SPECS,
     NodeParameters,
     ParamSpec,
@@ -154,6 +155,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("actuator_mismatch_time_s", float, "sim time a mismatch must last to be an ERROR "
               "(actuator not following; 0: check off)", "s", 0.0, 1.0e9),
     JOIN_SETTLE_SPEC,
+    OBSERVER_COUNT_SPEC,
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
 
@@ -220,7 +222,8 @@ class ControllerNode(EdtNode):
 
         self._command_pub = self.create_publisher(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
         self.create_subscription(TetherState, TETHER_STATE_TOPIC, self.join_gated(
-            self._on_state, lambda msg: self._valid_state(msg) is None, values["join_settle_s"]),
+            self._on_state, lambda msg: self._valid_state(msg) is None, values["join_settle_s"],
+            self._command_pub, 1 + values["observer_count"]),
             LOOP_SUB_QOS)
         self._action = ActionServer(self, Maneuver, ACTION_NAME, execute_callback=self._execute,
                                     goal_callback=self._on_goal, cancel_callback=self._on_cancel)

@@ -147,6 +147,10 @@ TETHER_SPECS: tuple[ParamSpec, ...] = tuple(
 DIAGNOSTICS_SPEC = ParamSpec("diagnostics_period_s", float, "wall time between /diagnostics heartbeats "
                              "(changes go out as soon as the node is idle, errors at once)", "s",
                              0.05, 3600.0)
+OBSERVER_COUNT_SPEC = ParamSpec("observer_count", int, "readers besides the loop's own (edt launch's "
+                                "observer, recorders) that the node's loop writer must have matched "
+                                "before its first sample (the plant: on every loop topic)", low=0,
+                                high=64, read_only=True)
 JOIN_SETTLE_SPEC = ParamSpec("join_settle_s", float, "wall time the node holds its first loop samples, "
                              "then answers only the newest valid one (a respawn receives up to 1000 "
                              "old samples at once; 0: off)", "s", 0.0, 10.0, read_only=True)

@@ -22,8 +22,11 @@ Either mode starts ``start_delay_s`` (wall time) after every loop endpoint is ma
 subscribers of the state (the controller and ``observer_count`` more), a publisher of the
 actuator state, and publisher and subscribers (actuator and observers) of the command. The
 plant sees the command topic only in the ROS graph, not the match of the controller's writer
-with the actuator's reader; the delay lets that link complete, so that realtime mode does not
-start into a half-connected loop (lockstep would not lose a sample anyway: transient-local).
+with the actuator's reader. That link is the controller's to wait for: the controller and
+the actuator hold their first answer until their own writer has matched the next node and
+their ``observer_count`` observers (:class:`~edt_tether.nodes.common.JoinGate`), so the first
+round trip completes only over fully matched writers, and realtime mode starts its clock
+after it.
 
 A model failure (straight tether, zero current, ...) stops the stepping and is reported on
 /diagnostics with the words simulate() uses.
@@ -59,6 +62,7 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
+    OBSERVER_COUNT_SPEC,
     TETHER_SPECS,
     ConfigError,
     NodeParameters,
@@ -91,9 +95,7 @@ SPECS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec("initial_offset_m", list, "offset (dx, dy) of A from the initial equilibrium", "m",
               -1.0e6, 1.0e6, length=2, read_only=True),
-    ParamSpec("observer_count", int, "subscribers besides the loop's own (recorders, the "
-              "launcher) to wait for on every loop topic before stepping", low=0, high=64,
-              read_only=True),
+    OBSERVER_COUNT_SPEC,
     ParamSpec("start_delay_s", float, "wall time between the plant seeing every loop endpoint and "
               "its first step: the links between the other nodes finish matching meanwhile", "s",
               0.0, 60.0),
