@@ -8,8 +8,9 @@ scripts with the same YAML files. Arguments:
 - ``scenario``: optional path to a scenario YAML (keys of ``edt_tether.scenario.Scenario``, e.g.
   ``share/edt_tether/launch/fig8.yaml``); its values override the config files, mapped to node
   parameters by the same function ``edt launch`` uses;
-- ``observer_count``: subscribers besides the loop's own that the plant waits for before its
-  first step (a recorder, ``ros2 topic echo``).
+- ``observer_count``: readers besides the loop's own (a ``ros2 bag record``, a
+  ``ros2 topic echo``) that every node's loop writer must have matched before its first
+  sample, so that they see every step from step 0.
 
 Each node loads ``share/edt_tether/config/<node>.yaml`` first (its defaults: the paper's Fig. 8
 maneuver). A node that exits ends the launch, as ``edt launch`` does.
@@ -40,8 +41,9 @@ def _nodes(context, *args, **kwargs):
 
         overrides = node_parameters(load_scenario(scenario_path), mode, real_time_factor,
                                     observer_count)
-    overrides["plant_node"].update(mode=mode, real_time_factor=real_time_factor,
-                                   observer_count=observer_count)
+    overrides["plant_node"].update(mode=mode, real_time_factor=real_time_factor)
+    for name in NODES:
+        overrides[name]["observer_count"] = observer_count
     return [
         Node(
             package=PACKAGE,
@@ -66,6 +68,6 @@ def generate_launch_description():
         DeclareLaunchArgument("scenario", default_value="",
                               description="scenario YAML (Scenario keys); empty: the config files"),
         DeclareLaunchArgument("observer_count", default_value="0",
-                              description="extra subscribers the plant waits for before stepping"),
+                              description="extra readers each node's writer must match first"),
         OpaqueFunction(function=_nodes),
     ])

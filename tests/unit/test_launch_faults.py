@@ -39,6 +39,7 @@ def test_default_plan_is_a_plain_run() -> None:
     assert plan == LaunchPlan()
     assert not plan.faulty and plan.remaps("controller_node") == []
     assert plan.observed_topic("/edt/tether_state") == "/edt/tether_state"
+    assert [plan.observer_count(name, 2) for name in launcher.NODE_NAMES] == [2, 2, 2]
 
 
 def test_injection_remaps_the_publisher_and_the_observer_reads_the_true_state() -> None:
@@ -50,6 +51,10 @@ def test_injection_remaps_the_publisher_and_the_observer_reads_the_true_state() 
     assert plan.remaps("controller_node") == []
     assert plan.observed_topic("/edt/tether_state") == "/edt/tether_state_raw"
     assert plan.observed_topic("/edt/actuator_state") == "/edt/actuator_state"
+    # The injected actuator's raw writer has no launcher observer (the recorder, if any); the
+    # plant's raw state is what the observer reads.
+    assert [plan.observer_count(name, 1) for name in launcher.NODE_NAMES] == [1, 1, 0]
+    assert [plan.observer_count(name, 2) for name in launcher.NODE_NAMES] == [2, 2, 1]
     state = plan.injections[0]
     assert state.namespace == "/inject/tether_state"
     assert state.node_parameters() == {"input_topic": "/edt/tether_state_raw",

@@ -146,6 +146,14 @@ class LaunchPlan:
                 args += ["-r", f"{fault.topic}:={fault.raw_topic}"]
         return args
 
+    def observer_count(self, node_name: str, observers: int) -> int:
+        """``observer_count`` of ``node_name`` when ``observers`` tools (the launcher's observer,
+        a recorder) read every loop topic: its output writer's readers besides the loop's own.
+        An injected output goes to the injector, which the recorder reads too but the observer
+        does not, except the plant's state (:meth:`observed_topic`)."""
+        injected = any(f.publisher == node_name for f in self.injections)
+        return observers - 1 if injected and node_name != "plant_node" else observers
+
     def observed_topic(self, topic: str) -> str:
         """Where the observer reads ``topic``: the plant's own state, the others as received."""
         if topic == "/edt/tether_state" and any(f.topic == topic for f in self.injections):

@@ -8,10 +8,12 @@ Sequence of :func:`run_launch`:
    ``--ros-args --params-file`` after the package's own defaults;
 2. ``plant_node``, ``controller_node`` and ``actuator_node`` start as OS processes
    (:func:`start_nodes`), their output in ``<log_dir>/<node>.log``;
-3. an in-process observer node subscribes to the three loop topics and /diagnostics; the
-   plant waits for it (``observer_count: 1``) and for the other two nodes on every loop topic
-   before its first step, and the launcher waits until each of its subscriptions has a
-   publisher;
+3. an in-process observer node subscribes to the three loop topics and /diagnostics; every
+   node gets ``observer_count: 1`` (2 with a recorder): the plant waits for the observer and
+   the other two nodes on every loop topic before its first step, the controller and the
+   actuator hold their first answer until their writer has matched the observer too (samples
+   written before that match may never reach it); the launcher waits until each of its
+   subscriptions has a publisher;
 4. every TetherState, ResistanceCommand and ActuatorState is collected until the actuator
    state of the last step arrives (or a node reports an ERROR on /diagnostics: the run's
    failure); the samples fill a :class:`~edt_tether.simulation.SimulationResult`, whose
@@ -184,8 +186,8 @@ def node_parameters(scenario: Scenario, mode: str = "lockstep",
     """Parameter values (dotted names) of each node for ``scenario``.
 
     Every node parameter that is a scenario field gets the scenario's value; the plant also
-    gets ``mode``, ``real_time_factor`` and ``observer_count`` (the launcher's observer
-    counts as one).
+    gets ``mode`` and ``real_time_factor``, every node ``observer_count`` (the launcher's
+    observer counts as one).
     """
     from edt_tether.nodes import actuator_node, controller_node, plant_node
     from edt_tether.nodes.params import node_values_from_scenario
@@ -195,8 +197,9 @@ def node_parameters(scenario: Scenario, mode: str = "lockstep",
     values = scenario.to_dict()
     parameters = {module.NODE_NAME: node_values_from_scenario(values, module.SPECS)
                   for module in (plant_node, controller_node, actuator_node)}
-    parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor),
-                                    observer_count=int(observer_count))
+    parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor))
+    for values in parameters.values():
+        values["observer_count"] = int(observer_count)
     return parameters
 
 
@@ -519,8 +522,10 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario or Scenario())
     scenario = setup.scenario
     plan = plan or LaunchPlan()
-    parameters = node_parameters(scenario, mode, real_time_factor,
-                                 observer_count=1 if record_path is None else 2)
+    observers = 1 if record_path is None else 2
+    parameters = node_parameters(scenario, mode, real_time_factor, observer_count=observers)
+    for node_name in NODE_NAMES:
+        parameters[node_name]["observer_count"] = plan.observer_count(node_name, observers)
     for overrides in (plan.parameters, parameter_overrides or {}):
         for node_name, values in overrides.items():
             parameters[node_name].update(values)
