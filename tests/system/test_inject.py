@@ -23,6 +23,7 @@ import math
 import random
 import statistics
 import sys
+import time
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
@@ -34,6 +35,7 @@ from edt_tether.nodes.common import (
     CLOCK_TOPIC,
     DIAGNOSTICS_QOS,
     DIAGNOSTICS_TOPIC,
+    OBSERVER_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
     to_stamp,
@@ -49,6 +51,8 @@ PERIOD_S = 10.0
 REAL_TIME_FACTOR = 1000.0
 EXIT_CONFIG = 2
 WAIT_S = 30.0
+#: How long the injector must hold messages while a reader is missing (s, wall).
+HELD_FOR_S = 1.0
 
 
 def start_injector(bed: RosTestBed, *parameters: str):
@@ -127,6 +131,29 @@ def test_drop_fraction_drops_exactly_the_seeded_draws_and_counts_them(ros) -> No
     # The seeded count is a plausible Binomial(400, 0.7) draw: within 4 sigma of the mean.
     assert abs(len(kept) - count * (1 - fraction)) <= 4 * math.sqrt(count * fraction * (1 - fraction))
     assert diagnostics[INJECTOR]["message_type"] == "ResistanceCommand"
+
+
+def test_messages_wait_for_every_reader_of_the_output_then_go_in_order(ros) -> None:
+    """With ``observer_count`` 1 the output writer needs two readers: with one, nothing is
+    forwarded (what it wrote could be lost to the second, see JoinGate); then all, in order."""
+    count = 5
+    start_injector(ros, "observer_count:=1", "message_type:=ResistanceCommand")
+    probe, publisher, received, diagnostics = connect(ros, ResistanceCommand)
+    publish_all(publisher, [command(step, 10.0 + step) for step in range(count)])
+    wait_counters(ros, diagnostics, {"received": count})
+    time.sleep(HELD_FOR_S)
+    assert received == []
+    assert counters_equal(diagnostics, {"queued": count, "forwarded": 0, "delayed": 0})
+
+    second: list[ResistanceCommand] = []
+    probe.node.create_subscription(ResistanceCommand, OUT_TOPIC, second.append, OBSERVER_QOS)
+    wait_until(lambda: len(received) == len(second) == count, WAIT_S, f"{count} commands at both readers",
+               ros.processes)
+    assert [m.step for m in received] == [m.step for m in second] == list(range(count))
+    assert [m.res_u_ohm for m in second] == [10.0 + step for step in range(count)]
+    # Matched once: the next one goes straight through.
+    publisher.publish(command(count, 20.0))
+    wait_counters(ros, diagnostics, {"forwarded": count + 1, "queued": 0, "delayed": 0})
 
 
 def test_noise_and_bias_follow_the_seeded_gaussian_on_the_named_fields(ros) -> None:

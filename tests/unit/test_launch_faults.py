@@ -58,8 +58,11 @@ def test_injection_remaps_the_publisher_and_the_observer_reads_the_true_state() 
     state = plan.injections[0]
     assert state.namespace == "/inject/tether_state"
     assert state.node_parameters() == {"input_topic": "/edt/tether_state_raw",
-                                       "output_topic": "/edt/tether_state",
+                                       "output_topic": "/edt/tether_state", "observer_count": 0,
                                        "noise_std": {"x_m": 5.0}, "seed": 3}
+    # The injected state is read by the controller and a recorder; the observer reads the raw one.
+    assert state.node_parameters(2)["observer_count"] == 1
+    assert plan.injections[1].node_parameters(2)["observer_count"] == 2
 
 
 @pytest.mark.parametrize(("launch", "words"), [

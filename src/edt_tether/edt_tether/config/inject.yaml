@@ -12,6 +12,7 @@ inject_node:
     delay_s: 0.0                # [s] held this long before republishing
     delay_clock: wall           # wall | sim (the node clock; needs use_sim_time: true and /clock)
     freeze_from_step: -1        # -1: off; else messages of step >= this carry the last earlier values
+    observer_count: 0           # readers of the output besides the next node, matched before forwarding
     diagnostics_period_s: 1.0   # [s] wall time
     noise_std:                  # Gaussian noise added to a float field [the field's unit]
       x_m: 0.0

@@ -101,8 +101,13 @@ class InjectFault:
     def publisher(self) -> str:
         return TOPIC_PUBLISHERS[self.topic]
 
-    def node_parameters(self) -> dict[str, Any]:
-        return {"input_topic": self.raw_topic, "output_topic": self.topic, **self.parameters}
+    def node_parameters(self, observers: int = 0) -> dict[str, Any]:
+        """inject_node's parameters when ``observers`` tools (the launcher's observer, a
+        recorder) read every loop topic: all read the injector's output but the observer on
+        the state topic, which reads the plant's own (:meth:`LaunchPlan.observed_topic`)."""
+        observer_count = observers - 1 if observers and self.topic == "/edt/tether_state" else observers
+        return {"input_topic": self.raw_topic, "output_topic": self.topic, "observer_count": observer_count,
+                **self.parameters}
 
 
 @dataclass(frozen=True)

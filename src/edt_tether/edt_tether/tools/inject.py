@@ -25,6 +25,10 @@ Each message read on ``input_topic`` goes through these stages, in this order:
    then republished in arrival order (also when delay_s is lowered while messages are held:
    a message never overtakes an earlier one).
 
+Until the output writer has matched ``1 + observer_count`` readers (the loop's next node and
+the observers, as the nodes' first answer waits: :class:`edt_tether.nodes.common.JoinGate`),
+every message is queued, then forwarded in order; after that the injector never waits again.
+
 The message type is ``message_type`` (one of the three loop messages) or, with ``auto``, the
 type the input's publishers announce (:func:`edt_tether.tools.graph.wait_for_publisher`).
 QoS: the loop's (reliable, transient-local); the reader keeps a deep history so that the
@@ -56,6 +60,7 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
+    OBSERVER_COUNT_SPEC,
     ConfigError,
     NodeParameters,
     ParamSpec,
@@ -89,6 +94,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "with use_sim_time)", choices=("wall", "sim")),
     ParamSpec("freeze_from_step", int, "-1: off; messages of step >= this carry the float fields of "
               "the last message forwarded before (a stuck sensor or actuator)", low=-1, high=2**32 - 1),
+    OBSERVER_COUNT_SPEC,
     DIAGNOSTICS_SPEC,
 )
 
@@ -130,6 +136,7 @@ class InjectNode(EdtNode):
         self._last_fields: dict[str, float] | None = None
         self._frozen: dict[str, float] | None = None
         self._queue: deque[tuple[float, Any]] = deque()
+        self._readers_matched = False
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self.diagnostics.set(input_topic=names[0], output_topic=names[1], message_type=msg_type.__name__,
                              queued=0)
@@ -181,12 +188,21 @@ class InjectNode(EdtNode):
         else:
             self._last_fields = self._snapshot(msg)
         self._perturb(msg)
-        if values["delay_s"] > 0.0 or self._queue:  # behind held ones, so that the order stays
+        waiting = not self._matched()
+        if values["delay_s"] > 0.0 or self._queue or waiting:  # behind held ones: the order stays
             self._queue.append((self._now_s() + values["delay_s"], msg))
-            self.diagnostics.count("delayed")
+            if values["delay_s"] > 0.0 or not waiting:
+                self.diagnostics.count("delayed")
             self.diagnostics.set(queued=len(self._queue))
             return
         self._forward(msg)
+
+    def _matched(self) -> bool:
+        """The output writer has matched its readers (latched: once true, always)."""
+        if not self._readers_matched:
+            readers = 1 + self.params.values["observer_count"]
+            self._readers_matched = self._pub.get_subscription_count() >= readers
+        return self._readers_matched
 
     def _snapshot(self, msg: Any) -> dict[str, float]:
         return {name: getattr(msg, name) for name in self._fields}
@@ -208,12 +224,12 @@ class InjectNode(EdtNode):
         self.diagnostics.count("forwarded")
 
     def spin_timeout_s(self) -> float:
-        if not self._queue:
+        if not self._queue or not self._readers_matched:
             return IDLE_SPIN_S
         return min(IDLE_SPIN_S, max(0.0, self._queue[0][0] - self._now_s()))
 
     def tick(self) -> None:
-        if self._queue:
+        if self._queue and self._matched():
             now = self._now_s()
             while self._queue and self._queue[0][0] <= now:
                 self._forward(self._queue.popleft()[1])

@@ -561,7 +561,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             recorder = _start_recorder(observer.node, record_path, plan)
         executor = make_executor(context)
         executor.add_node(observer.node)
-        injectors = [start_injector(fault, env, log_dir) for fault in plan.injections]
+        injectors = [start_injector(fault, env, log_dir, observers) for fault in plan.injections]
         processes = start_nodes(write_params_files(parameters, log_dir), env, log_dir,
                                 {name: plan.remaps(name) for name in NODE_NAMES})
         say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes + injectors)}; "
@@ -722,13 +722,15 @@ def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan) -> Any
     return recorder
 
 
-def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os.PathLike) -> NodeProcess:
-    """``edt inject`` for ``fault``, in its own namespace, parameters from ``inject_<topic>.params.yaml``."""
+def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os.PathLike,
+                   observers: int = 0) -> NodeProcess:
+    """``edt inject`` for ``fault``, in its own namespace, parameters from ``inject_<topic>.params.yaml``
+    (``observers``: see :meth:`InjectFault.node_parameters`)."""
     from edt_tether.nodes.params import nest
 
     name = "inject" + fault.topic.replace("/edt", "", 1).replace("/", "_")
     path = Path(log_dir) / f"{name}.params.yaml"
-    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(fault.node_parameters())}},
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(fault.node_parameters(observers))}},
                                    sort_keys=False), encoding="utf-8")
     command = [sys.executable, "-m", "edt_tether.tools.inject", "--ros-args", "-r",
                f"__ns:={fault.namespace}", "--params-file", str(path)]
