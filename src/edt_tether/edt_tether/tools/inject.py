@@ -189,6 +189,8 @@ class InjectNode(EdtNode):
             self._last_fields = self._snapshot(msg)
         self._perturb(msg)
         waiting = not self._matched()
+        if not waiting:
+            self._forward_due()  # what waited for the readers goes first
         if values["delay_s"] > 0.0 or self._queue or waiting:  # behind held ones: the order stays
             self._queue.append((self._now_s() + values["delay_s"], msg))
             if values["delay_s"] > 0.0 or not waiting:
@@ -228,12 +230,16 @@ class InjectNode(EdtNode):
             return IDLE_SPIN_S
         return min(IDLE_SPIN_S, max(0.0, self._queue[0][0] - self._now_s()))
 
-    def tick(self) -> None:
-        if self._queue and self._matched():
+    def _forward_due(self) -> None:
+        if self._queue:
             now = self._now_s()
             while self._queue and self._queue[0][0] <= now:
                 self._forward(self._queue.popleft()[1])
             self.diagnostics.set(queued=len(self._queue))
+
+    def tick(self) -> None:
+        if self._matched():
+            self._forward_due()
         super().tick()
 
 
