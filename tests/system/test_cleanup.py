@@ -13,7 +13,10 @@ import time
 from system_harness import tagged_pids, wait_until
 
 STUBBORN = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); time.sleep(600)"
-ESCAPING = ("import subprocess, sys, time; "
+#: Dies on SIGINT whatever it inherited: a background job of a non-interactive shell starts
+#: with SIGINT ignored, and Python keeps an ignored SIGINT ignored (seen: pytest started that
+#: way, the child outlived SIGINT and was killed, -9).
+ESCAPING = ("import signal, subprocess, sys, time; signal.signal(signal.SIGINT, signal.default_int_handler); "
             "subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)'], "
             "start_new_session=True); time.sleep(600)")
 
