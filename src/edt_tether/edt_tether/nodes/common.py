@@ -195,6 +195,8 @@ class JoinGate:
         self.ready = ready
         self.is_open = settle_s <= 0.0 and ready is None
         self._held: list[Any] = []
+        #: Leading held samples already found valid while the readers were missing.
+        self._checked = 0
         self._first_wall: float | None = None
 
     def admit(self, msg: Any) -> bool:
@@ -222,11 +224,14 @@ class JoinGate:
         if self.is_open or self.held_for_s() < self.settle_s:
             return 0
         if self.ready is not None and not self.ready():
-            validity = [is_valid(msg) for msg in self._held]
-            if not all(validity):
-                refused = [msg for msg, ok in zip(self._held, validity, strict=True) if not ok]
-                self._held = [msg for msg, ok in zip(self._held, validity, strict=True) if ok]
-                for msg in refused:
+            # Only the samples that came since the last call are checked (a respawn's burst
+            # holds up to 2000, and this runs every tick while the readers are missing).
+            new = self._held[self._checked:]
+            validity = [is_valid(msg) for msg in new]
+            self._held[self._checked:] = [msg for msg, ok in zip(new, validity, strict=True) if ok]
+            self._checked = len(self._held)
+            for msg, ok in zip(new, validity, strict=True):
+                if not ok:
                     process(msg)
             return 0
         self.is_open = True

@@ -46,6 +46,9 @@ KILL_SIGNALS = ("SIGKILL", "SIGTERM", "SIGINT")
 TOPIC_PUBLISHERS = {"/edt/tether_state": "plant_node", "/edt/resistance_command": "controller_node",
                     "/edt/actuator_state": "actuator_node"}
 RAW_SUFFIX = "_raw"
+#: The loop topic the launcher's observer reads as its publisher wrote it (``<topic>_raw`` when
+#: injected: the summary is about the plant's true state); it reads the others as received.
+OBSERVED_AT_PUBLISHER = "/edt/tether_state"
 MAX_RESPAWNS_LIMIT = 100
 
 
@@ -105,7 +108,7 @@ class InjectFault:
         """inject_node's parameters when ``observers`` tools (the launcher's observer, a
         recorder) read every loop topic: all read the injector's output but the observer on
         the state topic, which reads the plant's own (:meth:`LaunchPlan.observed_topic`)."""
-        observer_count = observers - 1 if observers and self.topic == "/edt/tether_state" else observers
+        observer_count = observers - 1 if observers and self.topic == OBSERVED_AT_PUBLISHER else observers
         return {"input_topic": self.raw_topic, "output_topic": self.topic, "observer_count": observer_count,
                 **self.parameters}
 
@@ -155,13 +158,13 @@ class LaunchPlan:
         """``observer_count`` of ``node_name`` when ``observers`` tools (the launcher's observer,
         a recorder) read every loop topic: its output writer's readers besides the loop's own.
         An injected output goes to the injector, which the recorder reads too but the observer
-        does not, except the plant's state (:meth:`observed_topic`)."""
-        injected = any(f.publisher == node_name for f in self.injections)
-        return observers - 1 if injected and node_name != "plant_node" else observers
+        does not, except on :data:`OBSERVED_AT_PUBLISHER`."""
+        injected = [f.topic for f in self.injections if f.publisher == node_name]
+        return observers - 1 if injected and injected[0] != OBSERVED_AT_PUBLISHER else observers
 
     def observed_topic(self, topic: str) -> str:
         """Where the observer reads ``topic``: the plant's own state, the others as received."""
-        if topic == "/edt/tether_state" and any(f.topic == topic for f in self.injections):
+        if topic == OBSERVED_AT_PUBLISHER and any(f.topic == topic for f in self.injections):
             return topic + RAW_SUFFIX
         return topic
 
