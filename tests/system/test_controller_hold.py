@@ -201,4 +201,5 @@ def test_negative_max_hold_time_at_start_up_exits_2_with_the_reason(ros) -> None
     process = ros.processes.start_node(NODE, extra=["-p", "max_hold_time_s:=-1.0"])
     assert process.popen.wait(START_TIMEOUT_S) == EXIT_CONFIG
     assert process.stderr().strip() == (
-        "controller_node: invalid parameter at start-up: max_hold_time_s = -1.0 must be [0, 1e+09] s")
+        "controller_node: invalid parameter at start-up: max_hold_time_s = -1.0 must be a number in "
+        "[0, 1e+09] s")

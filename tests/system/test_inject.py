@@ -241,7 +241,8 @@ def test_out_of_range_value_at_start_up_exits_2_naming_the_parameter(ros) -> Non
     process = start_injector(ros, "message_type:=TetherState", "noise_std.x_m:=-1.0")
     assert process.popen.wait(START_TIMEOUT_S) == EXIT_CONFIG
     lines = [line for line in process.stderr().splitlines() if line.strip()]
-    assert lines == ["inject_node: invalid parameter at start-up: noise_std.x_m = -1.0 must be [0, 1e+09]"]
+    assert lines == ["inject_node: invalid parameter at start-up: noise_std.x_m = -1.0 must be a number in "
+                     "[0, 1e+09]"]
 
 
 def test_out_of_range_set_parameters_is_refused_naming_the_parameter(ros) -> None:

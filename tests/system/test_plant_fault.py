@@ -7,6 +7,7 @@ import math
 import time
 
 from edt_interfaces.msg import ActuatorState, TetherState
+from edt_tether.model.equilibria import equilibrium_in_quadrant
 from system_harness import START_TIMEOUT_S, stand_in_for_plant_peers, wait_until
 
 #: Moves A from the 10 ohm equilibrium (-1160, -3597) m to (-1160, -5097) m: 5227 m from B, more
@@ -28,7 +29,8 @@ def test_plant_reports_a_straight_tether_and_stops_stepping_alive(ros) -> None:
     assert state.status == TetherState.STATUS_FAULT
     assert state.status_message.startswith("StraightTetherError: chord 5227.25 m of a 5000 m tether")
     assert all(math.isfinite(getattr(state, name)) for name in _FLOATS)
-    assert (state.x_m, state.y_m) == (-1159.859765416944, -5096.945403731421)
+    start = equilibrium_in_quadrant(10.0, 3)
+    assert (state.x_m, state.y_m) == (start.x_m, start.y_m + OFFSET_Y_M)
 
     actuator.publish(ActuatorState(res_u_commanded_ohm=10.0, res_u_applied_ohm=10.0, step=0))
     wait_until(lambda: diagnostics.get("plant_node", {}).get("phase") == "failed", 20.0,

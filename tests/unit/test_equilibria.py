@@ -207,9 +207,9 @@ def test_heavy_subsatellite_has_a_stretched_equilibrium() -> None:
     assert current > 1.0  # a real equilibrium, not a co-orbital degenerate point
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation: find_equilibria scans chords < L only, so it "
-                   "misses equilibria of heavy subsatellites (>~1000 kg) whose stretched chord exceeds L")
 def test_find_equilibria_finds_the_stretched_equilibrium() -> None:
+    """The scan covers chords < L only, but the Newton polish of a near-straight cell is not
+    bounded by the grid and reaches the stretched root (it was missed by the earlier polish)."""
     x, y, _ = _stretched_rest_point()
     found = find_equilibria(HEAVY_RES_U_OHM, TetherParameters(subsatellite_mass_kg=HEAVY_MASS_KG), (4,))
     assert any(math.hypot(e.x_m - x, e.y_m - y) < 1e-3 for e in found)

@@ -24,7 +24,7 @@ def hybrid(equilibria, res_i: float, omega: float) -> HybridController:
     model = TetherModel()
     reference = QuinticReference(start.x_m, target.x_m, MANEUVER_S)
     return HybridController(FeedbackLinearizationController(model, reference),
-                            LinearController(target, res_i), MANEUVER_S, omega)
+                            LinearController(target), MANEUVER_S, omega)
 
 
 def _measure(state, target, omega: float, radius: float = DEFAULT_SWITCH_RADIUS_M) -> float:
@@ -94,4 +94,4 @@ def test_invalid_switch_radius(equilibria, res_i: float, omega: float, radius: f
     reference = QuinticReference(equilibria.get(10.0, 3).x_m, target.x_m, MANEUVER_S)
     with pytest.raises(ParameterError, match="switch_radius_m"):
         HybridController(FeedbackLinearizationController(TetherModel(), reference),
-                         LinearController(target, res_i), MANEUVER_S, omega, switch_radius_m=radius)
+                         LinearController(target), MANEUVER_S, omega, switch_radius_m=radius)

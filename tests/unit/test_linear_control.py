@@ -57,7 +57,7 @@ def test_invalid_poles_rejected(equilibria, poles, pattern: str) -> None:
 
 def test_linear_controller_law(equilibria, res_i: float) -> None:
     eq = equilibria.get(50.0, 4)
-    controller = LinearController(eq, res_i)
+    controller = LinearController(eq)
     np.testing.assert_allclose(np.sort_complex(controller.closed_loop_eigenvalues()),
                                np.sort_complex(np.array(PAPER_POLES_PER_S, dtype=complex)), rtol=1e-6)
     at_rest = controller.command(0.0, tuple(eq.state))
@@ -75,4 +75,4 @@ def test_linear_controller_law(equilibria, res_i: float) -> None:
 
 def test_linear_controller_rejects_bad_poles(equilibria, res_i: float) -> None:
     with pytest.raises(ParameterError, match="poles"):
-        LinearController(equilibria.get(50.0, 4), res_i, poles=(-1e-3, -2e-3))
+        LinearController(equilibria.get(50.0, 4), poles=(-1e-3, -2e-3))

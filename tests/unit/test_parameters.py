@@ -128,13 +128,13 @@ def test_invalid_parameter_raises_naming_it(name: str, value: object) -> None:
     assert isinstance(info.value, ValueError)
     if isinstance(value, float):
         # A number outside its range: the message states the range.
-        assert "range" in message
+        assert "must be a number in" in message
         assert re.search(r"[\[(][-0-9.e+]+, [-0-9.e+]+\]", message), message
 
 
 def test_range_message_gives_bounds() -> None:
     with pytest.raises(ParameterError,
-                       match=r"tether_length_m = 0\.0 is outside its allowed range \[1, 100000\]"):
+                       match=r"tether.tether_length_m = 0\.0 must be a number in \[1, 100000\] m"):
         TetherParameters(tether_length_m=0.0)
     with pytest.raises(ParameterError, match=r"subsatellite_mass_kg .*\(0, 100000\]"):
         TetherParameters(subsatellite_mass_kg=0.0)

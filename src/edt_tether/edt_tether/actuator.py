@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from edt_tether.model.errors import ParameterError
+from edt_tether.model.kernels import PotentiometerSettings, potentiometer_update, quantized
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,11 @@ class PotentiometerConfig:
         return cls(min_ohm=0.0, max_ohm=math.inf, rate_limit_ohm_s=math.inf,
                    time_constant_s=0.0, quantization_ohm=0.0)
 
+    def settings(self) -> PotentiometerSettings:
+        """The kernels' view of the limits."""
+        return PotentiometerSettings(self.min_ohm, self.max_ohm, self.rate_limit_ohm_s,
+                                     self.time_constant_s, self.quantization_ohm)
+
 
 class ActuatorOutput(NamedTuple):
     res_u_applied_ohm: float
@@ -62,13 +68,17 @@ class ActuatorOutput(NamedTuple):
 
 
 class Potentiometer:
-    """Stateful potentiometer; ``initial_ohm`` is the wiper position at start."""
+    """Stateful potentiometer; ``initial_ohm`` is the wiper position at start.
+
+    :meth:`update` is :func:`edt_tether.model.kernels.potentiometer_update` plus the counters.
+    """
 
     def __init__(self, config: PotentiometerConfig, initial_ohm: float) -> None:
         if not (math.isfinite(initial_ohm) and config.min_ohm <= initial_ohm <= config.max_ohm):
             raise ParameterError(
                 f"initial_ohm = {initial_ohm!r} must lie in [{config.min_ohm}, {config.max_ohm}]")
         self.config = config
+        self._settings = config.settings()
         self._wiper_ohm = float(initial_ohm)
         self.infeasible_count = 0
         self.rejected_count = 0
@@ -76,32 +86,25 @@ class Potentiometer:
         self.rate_limited_count = 0
 
     @property
+    def wiper_ohm(self) -> float:
+        """The wiper's continuous position (the reported value is quantized)."""
+        return self._wiper_ohm
+
+    @property
     def applied_ohm(self) -> float:
-        q = self.config.quantization_ohm
-        return round(self._wiper_ohm / q) * q if q > 0.0 else self._wiper_ohm
+        return quantized(self._settings, self._wiper_ohm)
 
     def update(self, command_ohm: float, dt_s: float) -> ActuatorOutput:
         """Move toward ``command_ohm`` for ``dt_s`` seconds and report the applied value."""
-        cfg = self.config
-        if not (isinstance(command_ohm, (int, float)) and math.isfinite(command_ohm)):
-            self.rejected_count += 1
-            return ActuatorOutput(self.applied_ohm, False, False, True)
-        if command_ohm < cfg.min_ohm:
-            self.infeasible_count += 1
-        target = min(max(command_ohm, cfg.min_ohm), cfg.max_ohm)
-        range_limited = target != command_ohm
-        if cfg.time_constant_s > 0.0:
-            blend = 1.0 - math.exp(-dt_s / cfg.time_constant_s)
-            target = self._wiper_ohm + blend * (target - self._wiper_ohm)
-        max_step = cfg.rate_limit_ohm_s * dt_s
-        step = target - self._wiper_ohm
-        rate_limited = abs(step) > max_step
-        if rate_limited:
-            step = math.copysign(max_step, step)
-        self._wiper_ohm += step
+        if not isinstance(command_ohm, (int, float)):
+            command_ohm = math.nan
+        self._wiper_ohm, applied, range_limited, rate_limited, infeasible, rejected = (
+            potentiometer_update(self._settings, self._wiper_ohm, float(command_ohm), dt_s))
+        self.rejected_count += rejected
+        self.infeasible_count += infeasible
         self.range_limited_count += range_limited
         self.rate_limited_count += rate_limited
-        return ActuatorOutput(self.applied_ohm, range_limited, rate_limited, False)
+        return ActuatorOutput(applied, range_limited, rate_limited, rejected)
 
 
 #: Safe behaviours of the actuator watchdog: hold the applied value, or ramp to a safe resistance.

@@ -10,6 +10,7 @@ import argparse
 import importlib
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -21,6 +22,8 @@ EXIT_USAGE = 2
 #: Commands with their own parser (ROS system, graph and recording tools):
 #: command -> (module, function, one-line help for ``edt --help``).
 _TOOLS = {
+    "campaign": ("edt_tether.campaign.command", "main",
+                 "run a campaign SPEC (grid x Monte Carlo samples) on Dask distributed into Parquet"),
     "launch": ("edt_tether.tools.launcher", "main",
                "run a scenario on the three ROS 2 nodes as separate processes (lockstep or realtime)"),
     "record": ("edt_tether.tools.record", "main", "record topics to a rosbag2-compatible MCAP file"),
@@ -29,13 +32,18 @@ _TOOLS = {
     "plot": ("edt_tether.tools.plot", "main", "plot x_A, y_A, Res and tension from an MCAP recording"),
     "inject": ("edt_tether.tools.inject", "main", "drop, delay, freeze or perturb a loop topic's messages"),
 }
-#: Scenario field -> command-line flag, so that a core error names what the user typed.
-_FLAGS = {
-    "from_res_u_ohm": "--from-res-u", "to_res_u_ohm": "--to-res-u", "maneuver_time_s": "--maneuver-time",
-    "duration_s": "--duration", "control_period_s": "--control-period", "poles": "--poles",
-    "k1_per_s": "--k1", "k2_per_s2": "--k2", "subsatellite_mass_kg": "--mass",
-    "res_u_ohm": "--res-u", "initial_offset_m": "--initial-offset",
+#: ``edt simulate`` flag -> scenario key (:data:`edt_tether.settings.SCENARIO` defines each).
+SIMULATE_FLAGS = {
+    "--controller": "controller", "--from-res-u": "from_res_u_ohm", "--to-res-u": "to_res_u_ohm",
+    "--quadrant": "quadrant", "--to-quadrant": "to_quadrant", "--maneuver-time": "maneuver_time_s",
+    "--duration": "duration_s", "--initial-offset": "initial_offset_m", "--poles": "poles_per_s",
+    "--k1": "k1_per_s", "--k2": "k2_per_s2", "--actuator": "actuator", "--control-period": "control_period_s",
+    "--mass": "tether.subsatellite_mass_kg", "--max-current": "tether.max_current_a",
 }
+#: Exit statuses of every ``edt`` command (docs/cli.md).
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -77,11 +85,64 @@ def finite_number(name: str, positive: bool = False, non_negative: bool = False,
     return parse
 
 
+def setting_type(key: str, element: bool = False):
+    """An argparse ``type`` that reads a flag's text as the scenario key's value
+    (:meth:`edt_tether.settings.Setting.parse`); ``element``: one element of a list key."""
+    from edt_tether.settings import Setting, setting
+
+    definition = setting(key)
+    if element:
+        definition = Setting(key, float, definition.description, definition.unit, definition.low,
+                             definition.high, definition.low_open, definition.high_open)
+
+    def parse(text: str) -> Any:
+        try:
+            return definition.parse(text)
+        except ParameterError:
+            raise argparse.ArgumentTypeError(f"must be {definition.allowed()}, got {text}") from None
+    parse.__name__ = key
+    return parse
+
+
+def check_output_path(path: str, flag: str) -> None:
+    """Refuse an output file that cannot be written, before the run starts.
+
+    Raises
+    ------
+    ParameterError
+        ``argument <flag>: cannot write <path>: <reason>``.
+    """
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    reason = None
+    if target.is_dir():
+        reason = "it is a directory"
+    elif not parent.is_dir():
+        reason = f"no directory {parent}"
+    elif not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        reason = "permission denied"
+    if reason is not None:
+        raise ParameterError(f"argument {flag}: cannot write {path}: {reason}")
+
+
+def write_outputs(writers: list[tuple[str, str, Any]]) -> list[str]:
+    """Run every ``(flag, path, write)``; the one-line errors of those that failed."""
+    errors = []
+    for flag, path, write in writers:
+        try:
+            write(path)
+        except OSError as error:
+            errors.append(f"argument {flag}: could not write {path}: {error.strerror or error}")
+    return errors
+
+
 def _equilibria(args: argparse.Namespace) -> int:
     from edt_tether.model.equilibria import find_equilibria
     from edt_tether.model.parameters import TetherParameters
 
     params = TetherParameters(subsatellite_mass_kg=args.mass)
+    if args.res_u is None:
+        raise ParameterError("argument --res-u is required")
     found = find_equilibria(args.res_u, params)
     payload = {
         "res_i_ohm": params.inherent_resistance_ohm,
@@ -120,59 +181,143 @@ def _equilibria(args: argparse.Namespace) -> int:
     return 0
 
 
-def _scenario_from_args(args: argparse.Namespace):
-    from edt_tether.model.parameters import TetherParameters
-    from edt_tether.scenario import Scenario
+def load_scenario_file(path: str) -> dict[str, Any]:
+    """The scenario mapping of a YAML or JSON file (its ``launch:`` mapping removed).
 
-    values: dict[str, Any] = {
-        "controller": args.controller,
-        "from_res_u_ohm": args.from_res_u,
-        "to_res_u_ohm": args.to_res_u,
-        "quadrant": args.quadrant,
-        "to_quadrant": args.to_quadrant,
-        "maneuver_time_s": args.maneuver_time,
-        "duration_s": args.duration if args.duration is not None else args.maneuver_time + 30000.0,
-        "initial_offset_m": tuple(args.initial_offset),
-        "actuator": args.actuator,
-        "control_period_s": args.control_period,
-        "tether": TetherParameters(subsatellite_mass_kg=args.mass),
-    }
-    if args.poles is not None:
-        values["poles_per_s"] = tuple(args.poles)
-    if args.k1 is not None:
-        values["k1_per_s"] = args.k1
-    if args.k2 is not None:
-        values["k2_per_s2"] = args.k2
-    return Scenario(**values)
+    Raises
+    ------
+    ParameterError
+        Naming the file, if it cannot be read, is not UTF-8, not YAML/JSON or not a mapping.
+    """
+    import yaml
+
+    from edt_tether.settings import load_yaml
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(f"scenario file {path}: not UTF-8 text") from None
+    except OSError as error:
+        raise ParameterError(f"scenario file {path}: {error.strerror or error}") from None
+    try:
+        document = load_yaml(text)
+    except yaml.YAMLError as error:
+        where = getattr(error, "problem_mark", None)
+        line = f" (line {where.line + 1})" if where is not None else ""
+        raise ParameterError(f"scenario file {path}: not YAML or JSON{line}") from None
+    if document is None:
+        return {}
+    if not isinstance(document, dict):
+        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    document.pop("launch", None)
+    return document
+
+
+def scenario_from_args(args: argparse.Namespace, flags: dict[str, str]):
+    """The scenario of ``--scenario FILE`` (if given) with the flags the user gave over it.
+
+    An error names the flag or the file the offending value came from. Without
+    ``--duration``, a ``--maneuver-time`` given on the command line makes the run last the
+    maneuver plus 30,000 s (unless the file sets ``duration_s``).
+    """
+    from edt_tether.scenario import Scenario
+    from edt_tether.settings import flatten
+
+    source = getattr(args, "scenario", None)
+    values: dict[str, Any] = flatten(load_scenario_file(source)) if source else {}
+    file_keys = set(values)
+    given = {}
+    for flag, key in flags.items():
+        dest = flag.lstrip("-").replace("-", "_")
+        if hasattr(args, dest):
+            given[key] = flag
+            value = getattr(args, dest)
+            values[key] = list(value) if isinstance(value, (list, tuple)) else value
+    if "maneuver_time_s" in given and "duration_s" not in given and "duration_s" not in file_keys:
+        values["duration_s"] = values["maneuver_time_s"] + 30000.0
+    try:
+        return Scenario.from_dict(values)
+    except ParameterError as error:
+        raise ParameterError(_named(str(error), given, source)) from None
+
+
+#: Keys whose values decide whether a Res_u has an equilibrium (besides the Res_u itself).
+_EQUILIBRIUM_KEYS = ("quadrant", "to_quadrant")
+
+
+def _named(message: str, given: dict[str, str], source: str | None) -> str:
+    """The core's message, prefixed by the flag or file its key came from.
+
+    A message about a key the user did not give (a default Res_u without an equilibrium for
+    the ``--mass`` given) names the flags the user gave that decide it."""
+    key = message.split(" ", 1)[0].rstrip(":")
+    aliases = {"poles": "poles_per_s"}
+    key = aliases.get(key, key)
+    if key in given:
+        return f"argument {given[key]}: {message}"
+    if source:
+        return f"scenario file {source}: {message}"
+    deciding = [flag for name, flag in given.items()
+                if name.startswith("tether.") or name in _EQUILIBRIUM_KEYS]
+    if deciding:
+        return f"argument {'/'.join(deciding)}: {message} (the default {key})"
+    return message
 
 
 def _simulate(args: argparse.Namespace) -> int:
     from edt_tether.scenario import build
     from edt_tether.simulation import simulate
 
-    setup = build(_scenario_from_args(args))
+    scenario = scenario_from_args(args, SIMULATE_FLAGS)
+    for flag in ("--csv", "--summary"):
+        path = getattr(args, flag.lstrip("-"))
+        if path:
+            check_output_path(path, flag)
+    try:
+        setup = build(scenario)
+    except ParameterError as error:
+        given = {key: flag for flag, key in SIMULATE_FLAGS.items()
+                 if hasattr(args, flag.lstrip("-").replace("-", "_"))}
+        raise ParameterError(_named(str(error), given, getattr(args, "scenario", None))) from None
     result = simulate(setup)
     summary = result.summary()
+    text = json.dumps(summary, indent=2)
+    writers = []
     if args.csv:
-        result.write_csv(args.csv)
+        writers.append(("--csv", args.csv, result.write_csv))
+    if args.summary:
+        writers.append(("--summary", args.summary,
+                        lambda path: Path(path).write_text(text + "\n", encoding="utf-8")))
+    errors = write_outputs(writers)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(text)
     else:
-        target = setup.target
-        print(f"{args.controller}: Res_u {args.from_res_u:g} -> {args.to_res_u:g} ohm, quadrant "
-              f"{setup.scenario.quadrant} -> {setup.scenario.target_quadrant}, target "
-              f"({target.x_m:.1f}, {target.y_m:.1f}) m")
-        print(f"  {'converged' if summary['converged'] else 'NOT converged'}"
-              + (f"; failure: {summary['failure']}" if summary["failure"] else ""))
-        peak = summary["y_peak_to_peak_after_maneuver_m"]
-        print(f"  final error {summary['final_error_m']:.3f} m, y peak-to-peak after maneuver "
-              + ("n/a (run ended first)" if peak is None else f"{peak:.2f} m"))
-        print(f"  Res_total applied {summary['res_total_min_ohm']:.2f} .. "
-              f"{summary['res_total_max_ohm']:.2f} ohm; "
-              f"min commanded Res_u {summary['res_u_commanded_min_ohm']:.2f} ohm; "
-              f"{summary['infeasible_command_count']} infeasible commands")
-        print(f"  {summary['steps']} control steps in {summary['wall_time_s']:.3f} s wall time")
-    return 0 if summary["ok"] else 1
+        _print_run(summary, setup)
+    for message in errors:
+        print(f"edt simulate: error: {message}", file=sys.stderr)
+    return EXIT_RUN_FAILED if errors or not summary["ok"] else EXIT_OK
+
+
+def _print_run(summary: dict[str, Any], setup: Any) -> None:
+    scenario, target = setup.scenario, setup.target
+    print(f"{scenario.controller}: Res_u {scenario.from_res_u_ohm:g} -> {scenario.to_res_u_ohm:g} ohm, "
+          f"quadrant {scenario.quadrant} -> {scenario.target_quadrant}, target "
+          f"({target.x_m:.1f}, {target.y_m:.1f}) m")
+    print(f"  {'converged' if summary['converged'] else 'NOT converged'}"
+          + (f"; failure: {summary['failure']}" if summary["failure"] else ""))
+    if not summary["steps"]:
+        print("  no control step completed")
+        return
+    peak = summary["y_peak_to_peak_after_maneuver_m"]
+    print(f"  final error {summary['final_error_m']:.3f} m, y peak-to-peak after maneuver "
+          + ("n/a (run ended first)" if peak is None else f"{peak:.2f} m"))
+    commanded = summary["res_u_commanded_min_ohm"]
+    print(f"  Res_total applied {summary['res_total_min_ohm']:.2f} .. "
+          f"{summary['res_total_max_ohm']:.2f} ohm; "
+          f"min commanded Res_u {commanded:.2f} ohm; "
+          f"{summary['infeasible_command_count']} infeasible commands; "
+          f"peak |I| {summary['current_max_abs_a']:.3f} A")
+    print(f"  {summary['steps']} control steps in {summary['wall_time_s']:.3f} s wall time")
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -185,45 +330,65 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Metavar and help of the scenario flags (the allowed values come from the settings).
+_FLAG_TEXT = {
+    "--controller": ("LAW", "control law"), "--from-res-u": ("OHM", "start at this Res_u's equilibrium"),
+    "--to-res-u": ("OHM", "target equilibrium's Res_u"), "--quadrant": ("Q", "quadrant of the start"),
+    "--to-quadrant": ("Q", "target quadrant if different (cross-quadrant maneuver)"),
+    "--maneuver-time": ("S", "duration of x_Ad(t); without --duration the run lasts it + 30000 s"),
+    "--duration": ("S", "simulated time"), "--initial-offset": (("DX", "DY"), "offset from the start"),
+    "--poles": ("P", "closed-loop poles of the linear law"), "--k1": ("K1", "K1 of Eq. (32)"),
+    "--k2": ("K2", "K2 of Eq. (32)"), "--actuator": ("KIND", "actuator model"),
+    "--control-period": ("S", "control period"), "--mass": ("KG", "subsatellite mass m_A"),
+    "--max-current": ("A", "plasma contactor's current limit"),
+}
+
+
+def add_scenario_flags(parser: argparse.ArgumentParser, flags: dict[str, str]) -> None:
+    """The scenario flags, each parsed by its key's setting; absent flags stay unset."""
+    from edt_tether.settings import setting
+
+    for flag, key in flags.items():
+        definition = setting(key)
+        metavar, text = _FLAG_TEXT[flag]
+        help_text = f"{text} ({definition.allowed()}; key {key})"
+        if definition.kind is list:
+            parser.add_argument(flag, type=setting_type(key, element=True), nargs=definition.length,
+                                metavar=metavar if isinstance(metavar, tuple) else metavar,
+                                default=argparse.SUPPRESS, help=help_text)
+        else:
+            parser.add_argument(flag, type=setting_type(key), metavar=metavar, default=argparse.SUPPRESS,
+                                help=help_text)
+
+
+def _allowed(key: str) -> str:
+    from edt_tether.settings import setting
+
+    return setting(key).allowed()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="edt", description="Electrodynamic tether control (Mankala & Agrawal).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     eq = sub.add_parser("equilibria", help="relative equilibria for a control resistance (Sec. III)")
-    eq.add_argument("--res-u", type=finite_number("--res-u", non_negative=True), required=True,
-                    metavar="OHM", help="control resistance Res_u (ohm, >= 0)")
-    eq.add_argument("--mass", type=finite_number("--mass", positive=True), default=30.0, metavar="KG",
-                    help="subsatellite mass m_A (kg, > 0; default 30)")
+    eq.add_argument("--res-u", type=setting_type("from_res_u_ohm"), default=None, metavar="OHM",
+                    help="control resistance Res_u (required; "
+                    f"{_allowed('from_res_u_ohm')})")
+    eq.add_argument("--mass", type=setting_type("tether.subsatellite_mass_kg"), default=30.0, metavar="KG",
+                    help=f"subsatellite mass m_A (default 30; {_allowed('tether.subsatellite_mass_kg')})")
     eq.add_argument("--json", action="store_true", help="machine-readable output")
     eq.set_defaults(handler=_equilibria)
 
-    sim = sub.add_parser("simulate", help="closed-loop run offline (Secs. IV-V)")
-    sim.add_argument("--controller", choices=("linear", "fl", "hybrid"), default="fl")
-    sim.add_argument("--from-res-u", type=finite_number("--from-res-u", non_negative=True), default=10.0,
-                     metavar="OHM", help="start at this Res_u's equilibrium (default 10)")
-    sim.add_argument("--to-res-u", type=finite_number("--to-res-u", non_negative=True), default=50.0,
-                     metavar="OHM", help="target equilibrium's Res_u (default 50)")
-    sim.add_argument("--quadrant", type=int, choices=(3, 4), default=3)
-    sim.add_argument("--to-quadrant", type=int, choices=(3, 4), default=None,
-                     help="target quadrant if different (cross-quadrant maneuver)")
-    sim.add_argument("--maneuver-time", type=finite_number("--maneuver-time", positive=True),
-                     default=30000.0, metavar="S", help="duration of x_Ad(t) (s, default 30000)")
-    sim.add_argument("--duration", type=finite_number("--duration", positive=True), default=None,
-                     metavar="S", help="simulated time (s, default maneuver time + 30000)")
-    sim.add_argument("--initial-offset", type=finite_number("--initial-offset"), nargs=2,
-                     default=(0.0, 0.0), metavar=("DX", "DY"), help="offset from the start (m)")
-    sim.add_argument("--poles", type=finite_number("--poles"), nargs=4, default=None,
-                     metavar="P", help="closed-loop poles of the linear law (1/s)")
-    sim.add_argument("--k1", type=finite_number("--k1", positive=True), default=None,
-                     help="K1 of Eq. (32) (1/s)")
-    sim.add_argument("--k2", type=finite_number("--k2", positive=True), default=None,
-                     help="K2 of Eq. (32) (1/s^2)")
-    sim.add_argument("--actuator", choices=("ideal", "potentiometer"), default="ideal")
-    sim.add_argument("--control-period", type=finite_number("--control-period", positive=True),
-                     default=10.0, metavar="S")
-    sim.add_argument("--mass", type=finite_number("--mass", positive=True), default=30.0, metavar="KG")
+    sim = sub.add_parser("simulate", help="closed-loop run offline (Secs. IV-V)",
+                         description="A closed-loop run offline. Flags override --scenario FILE; "
+                         "unset keys take the paper's Fig. 8 values.")
+    sim.add_argument("--scenario", metavar="FILE",
+                     help="scenario file (YAML or JSON, the keys of docs/cli.md)")
+    add_scenario_flags(sim, SIMULATE_FLAGS)
     sim.add_argument("--json", action="store_true")
     sim.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
+    sim.add_argument("--summary", metavar="FILE", help="also write the JSON summary to FILE")
     sim.set_defaults(handler=_simulate)
 
     rep = sub.add_parser("reproduce", help="the paper's figures and a claim-by-claim report")
@@ -247,13 +412,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.handler(args)
     except ParameterError as error:
-        message = str(error)
-        for field, flag in _FLAGS.items():
-            if message.startswith(field):
-                message = f"argument {flag}: {message}"
-                break
-        print(f"edt {args.command}: error: {message}", file=sys.stderr)
+        print(f"edt {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"edt {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

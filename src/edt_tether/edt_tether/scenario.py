@@ -6,8 +6,8 @@ ROS run and an offline run of the same scenario use identical objects and settin
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from edt_tether.actuator import Potentiometer, PotentiometerConfig
@@ -24,9 +24,18 @@ from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
 from edt_tether.model.errors import ParameterError
 from edt_tether.model.parameters import TetherParameters
+from edt_tether.settings import (
+    MAX_STEPS,
+    POTENTIOMETER,
+    RUN,
+    SCENARIO,
+    flatten,
+    nest,
+    validate_scenario_values,
+)
 
-CONTROLLERS = ("linear", "fl", "hybrid")
-ACTUATORS = ("ideal", "potentiometer")
+CONTROLLERS = SCENARIO["controller"].choices
+ACTUATORS = SCENARIO["actuator"].choices
 
 
 @dataclass(frozen=True)
@@ -56,46 +65,48 @@ class Scenario:
     tether: TetherParameters = field(default_factory=TetherParameters)
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLERS:
-            raise ParameterError(f"controller = {self.controller!r} must be one of {', '.join(CONTROLLERS)}")
-        if self.actuator not in ACTUATORS:
-            raise ParameterError(f"actuator = {self.actuator!r} must be one of {', '.join(ACTUATORS)}")
-        if self.quadrant not in (3, 4):
-            raise ParameterError(f"quadrant = {self.quadrant!r} must be 3 or 4")
-        if self.to_quadrant not in (None, 3, 4):
-            raise ParameterError(f"to_quadrant = {self.to_quadrant!r} must be 3, 4 or null")
-        for name in ("from_res_u_ohm", "to_res_u_ohm"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0e5):
-                raise ParameterError(f"{name} = {value!r} must be in [0, 1e5] ohm")
-        for name in ("maneuver_time_s", "duration_s", "control_period_s", "substep_s",
-                     "divergence_error_m", "convergence_x_tolerance_m", "convergence_y_bound_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ParameterError(f"{name} = {value!r} must be finite and > 0")
+        for setting in RUN:
+            object.__setattr__(self, setting.key, setting.validate(getattr(self, setting.key)))
+        if not isinstance(self.tether, TetherParameters):
+            raise ParameterError(f"tether = {self.tether!r} must be a TetherParameters")
+        if not isinstance(self.potentiometer, PotentiometerConfig):
+            raise ParameterError(f"potentiometer = {self.potentiometer!r} must be a PotentiometerConfig")
+        for setting in POTENTIOMETER:
+            setting.validate(getattr(self.potentiometer, setting.leaf))
         if self.duration_s < self.control_period_s:
-            raise ParameterError(f"duration_s = {self.duration_s!r} must be >= control_period_s")
-        if len(self.initial_offset_m) != 2 or not all(math.isfinite(v) for v in self.initial_offset_m):
-            raise ParameterError(f"initial_offset_m = {self.initial_offset_m!r} must be two finite numbers")
+            raise ParameterError(f"duration_s = {self.duration_s!r} must be >= control_period_s = "
+                                 f"{self.control_period_s!r}")
+        if self.step_count > MAX_STEPS:
+            raise ParameterError(f"duration_s = {self.duration_s:g} s is {self.step_count} control steps of "
+                                 f"{self.control_period_s:g} s; at most {MAX_STEPS} are allowed")
         # checked whatever the controller: a run can switch to the linear law later (hybrid, ROS)
         validate_poles(self.poles_per_s)
 
     @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> Scenario:
-        """Build from plain values (YAML / JSON); unknown keys are an error naming them."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(values) - known
-        if unknown:
-            raise ParameterError(f"unknown scenario key(s): {', '.join(sorted(unknown))}")
-        values = dict(values)
-        if "tether" in values and isinstance(values["tether"], dict):
-            values["tether"] = TetherParameters(**values["tether"])
-        if "potentiometer" in values and isinstance(values["potentiometer"], dict):
-            values["potentiometer"] = PotentiometerConfig(**values["potentiometer"])
-        for key in ("initial_offset_m", "poles_per_s"):
-            if key in values:
-                values[key] = tuple(float(v) for v in values[key])
-        return cls(**values)
+    def from_dict(cls, values: Mapping[str, Any], where: str = "") -> Scenario:
+        """Build from plain values (YAML / JSON, nested or dotted keys).
+
+        Every key is checked with its :data:`edt_tether.settings.SCENARIO` definition: an
+        unknown key, a wrong type, a mapping where a value belongs or a value out of range is
+        an error naming the key (prefixed by ``where``, e.g. the file's name).
+        """
+        if not isinstance(values, Mapping):
+            raise ParameterError(f"{where}a scenario must be a mapping of scenario keys, got {values!r}")
+        flat = validate_scenario_values(nest(flatten(values)), where)
+        nested = nest(flat)
+        try:
+            if "tether" in nested:
+                nested["tether"] = TetherParameters(**nested["tether"])
+            if "potentiometer" in nested:
+                nested["potentiometer"] = PotentiometerConfig(**nested["potentiometer"])
+            return cls(**nested)
+        except ParameterError as error:
+            raise ParameterError(f"{where}{error}") from None
+
+    @property
+    def step_count(self) -> int:
+        """Control steps N of the run: states at t_k = k * control_period_s, k = 0 .. N."""
+        return int(round(self.duration_s / self.control_period_s))
 
     @property
     def target_quadrant(self) -> int:
@@ -103,7 +114,19 @@ class Scenario:
         return self.quadrant if self.to_quadrant is None else self.to_quadrant
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The scenario as nested plain values (tuples as lists): what :meth:`from_dict` reads."""
+        values: dict[str, Any] = {}
+        for name in _FIELD_NAMES:
+            value = getattr(self, name)
+            if isinstance(value, (TetherParameters, PotentiometerConfig)):
+                value = dict(vars(value))
+            elif isinstance(value, tuple):
+                value = list(value)
+            values[name] = value
+        return values
+
+
+_FIELD_NAMES = tuple(f.name for f in fields(Scenario))
 
 
 @dataclass
@@ -137,23 +160,28 @@ def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
     x_A) to the target's; a maneuver begun away from an equilibrium (a new goal mid-flight)
     starts it where A is, so that the law does not first chase a distant reference.
     """
-    res_i = model.inherent_resistance_ohm
+    limit_a = scenario.tether.current_limit_a
     if scenario.controller == "linear":
-        return LinearController(target, res_i, scenario.poles_per_s)
+        return LinearController(target, scenario.poles_per_s, max_current_a=limit_a)
     reference = QuinticReference(start.x_m if reference_start_m is None else reference_start_m,
                                  target.x_m, scenario.maneuver_time_s, start_time_s)
     nonlinear = FeedbackLinearizationController(model, reference, scenario.k1_per_s,
                                                 scenario.k2_per_s2, scenario.implicit_fl,
-                                                start.res_u_ohm)
+                                                start.res_u_ohm, max_current_a=limit_a)
     if scenario.controller == "fl":
         return nonlinear
-    return HybridController(nonlinear, LinearController(target, res_i, scenario.poles_per_s),
+    return HybridController(nonlinear, LinearController(target, scenario.poles_per_s, max_current_a=limit_a),
                             reference.end_time_s, model.orbital_rate_rad_s,
                             scenario.switch_radius_m)
 
 
-def build(scenario: Scenario) -> ScenarioSetup:
+def build(scenario: Scenario,
+          equilibrium: Callable[[float, int, TetherParameters], Equilibrium] | None = None
+          ) -> ScenarioSetup:
     """Model, start and target equilibria, controller and actuator of a scenario.
+
+    ``equilibrium(res_u_ohm, quadrant, tether)`` solves the ends (a campaign passes a cached
+    :func:`~edt_tether.model.equilibria.equilibrium_in_quadrant`).
 
     Raises
     ------
@@ -165,7 +193,7 @@ def build(scenario: Scenario) -> ScenarioSetup:
     for name, res_u, quadrant in (("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant),
                                   ("to_res_u_ohm", scenario.to_res_u_ohm, scenario.target_quadrant)):
         try:
-            ends.append(equilibrium_in_quadrant(res_u, quadrant, scenario.tether))
+            ends.append((equilibrium or equilibrium_in_quadrant)(res_u, quadrant, scenario.tether))
         except ParameterError:
             raise ParameterError(
                 f"{name} = {res_u:g} ohm has no relative equilibrium in quadrant {quadrant}") from None

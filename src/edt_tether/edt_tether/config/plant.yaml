@@ -32,3 +32,4 @@ plant_node:
       field_reference_radius_m: 6371200.0  # IGRF reference radius [m]
       include_quadratic_emf: true        # both terms of Eq. (14)
       min_current_a: 1.0e-07             # below this |I| the model reports zero current [A]
+      max_current_a: 0.0                 # plasma contactor's current limit (0: no limit) [A]

@@ -28,9 +28,17 @@ class ControlOutput(NamedTuple):
     x_ref_dot_m_s: float
     authority: bool = True
     """False when the law asked for a tension the resistor cannot produce (T <= 0)."""
+    current_limited: bool = False
+    """True when the current limit (``max_current_a``) raised Res_u above the law's value."""
 
 
 class Controller(Protocol):
     """A control law: state Z = [x, x_dot, y, y_dot] at sim time t -> resistor command."""
 
     def command(self, time_s: float, state: Sequence[float]) -> ControlOutput: ...
+
+
+def control_output(out) -> ControlOutput:
+    """The :class:`ControlOutput` of a kernel's ``LawOutput``."""
+    return ControlOutput(out.res_u_ohm, ControlMode(out.mode), out.x_ref_m, out.x_ref_dot_m_s,
+                         out.authority, out.current_limited)

@@ -11,7 +11,7 @@ linearization has brought x_A within metres of x*, so the ball mostly bounds the
 y_A oscillation. It is not a stability guarantee: the linear law's domain of attraction
 depends on the equilibrium (about 1 km at 10 ohm, about 1 m at 120 ohm, see
 docs/reproduction/REPORT.md, Fig. 7 rows); the hand-over is checked on the paper's Fig. 8
-maneuver.
+maneuver. The rule and both laws are :func:`edt_tether.model.kernels.law_command`.
 """
 
 from __future__ import annotations
@@ -19,41 +19,56 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from edt_tether.control.base import ControlMode, ControlOutput
+from edt_tether.control.base import ControlOutput, control_output
 from edt_tether.control.feedback_linearization import FeedbackLinearizationController
 from edt_tether.control.linear import LinearController
+from edt_tether.control.reference import QuinticReference
+from edt_tether.model import kernels
 from edt_tether.model.errors import ParameterError
 
 DEFAULT_SWITCH_RADIUS_M = 500.0
 
 
 class HybridController:
-    """FL until the switching rule holds, then linear (never back)."""
+    """FL until the switching rule holds, then linear (never back).
+
+    The nonlinear law must track a :class:`QuinticReference` ending at ``maneuver_end_time_s``.
+    """
 
     def __init__(self, nonlinear: FeedbackLinearizationController, linear: LinearController,
                  maneuver_end_time_s: float, orbital_rate_rad_s: float,
                  switch_radius_m: float = DEFAULT_SWITCH_RADIUS_M) -> None:
         if not (math.isfinite(switch_radius_m) and switch_radius_m > 0.0):
             raise ParameterError(f"switch_radius_m = {switch_radius_m!r} must be > 0")
+        reference = nonlinear.reference
+        if not (isinstance(reference, QuinticReference)
+                and abs(reference.end_time_s - maneuver_end_time_s) <= 1e-9 * max(1.0, maneuver_end_time_s)):
+            raise ParameterError("the hybrid law needs a quintic reference ending at maneuver_end_time_s")
         self.nonlinear = nonlinear
         self.linear = linear
         self.maneuver_end_time_s = maneuver_end_time_s
         self.switch_radius_m = switch_radius_m
-        self._omega = orbital_rate_rad_s
-        self.switch_time_s: float | None = None
+        self._constants = nonlinear.model.constants
+        lin = linear.law
+        self.law = nonlinear.law._replace(
+            law=kernels.LAW_HYBRID, gain_x=lin.gain_x, gain_x_dot=lin.gain_x_dot, gain_y=lin.gain_y,
+            gain_y_dot=lin.gain_y_dot, target_x_m=lin.target_x_m, target_y_m=lin.target_y_m,
+            target_res_total_ohm=lin.target_res_total_ohm, switch_radius_m=switch_radius_m)
+
+    @property
+    def switch_time_s(self) -> float | None:
+        """Time of the hand-over to the linear law (None: not yet)."""
+        switch = self.nonlinear.state.switch_time_s
+        return None if math.isnan(switch) else switch
 
     def in_switch_ball(self, state: Sequence[float]) -> bool:
         x, x_dot, y, y_dot = state
-        eq = self.linear.equilibrium
-        radius = self.switch_radius_m
-        measure = (abs(x - eq.x_m) + abs(y - eq.y_m)) / radius + (abs(x_dot) + abs(y_dot)) / (
-            self._omega * radius)
-        return measure <= 1.0
+        return kernels.in_switch_ball(self._constants, self.law, x, x_dot, y, y_dot)
 
     def command(self, time_s: float, state: Sequence[float]) -> ControlOutput:
-        if self.switch_time_s is None and time_s >= self.maneuver_end_time_s and self.in_switch_ball(state):
-            self.switch_time_s = time_s
-        if self.switch_time_s is None:
-            return self.nonlinear.command(time_s, state)
-        out = self.linear.command(time_s, state)
-        return out._replace(mode=ControlMode.HYBRID_LINEAR)
+        x, x_dot, y, y_dot = state
+        out, self.nonlinear.state = kernels.law_command(self._constants, self.law, self.nonlinear.state,
+                                                        time_s, x, x_dot, y, y_dot)
+        if out.status != kernels.OK:
+            raise self.nonlinear.model.error(out.status, x, y, out.detail, out.detail)
+        return control_output(out)

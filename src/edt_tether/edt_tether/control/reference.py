@@ -11,6 +11,7 @@ import math
 from typing import NamedTuple
 
 from edt_tether.model.errors import ParameterError
+from edt_tether.model.kernels import quintic_reference
 
 
 class ReferencePoint(NamedTuple):
@@ -24,6 +25,8 @@ class QuinticReference:
 
     .. math:: x_{Ad} = x_0 + (x_1 - x_0)(10\\tau^3 - 15\\tau^4 + 6\\tau^5),\\quad
               \\tau = (t - t_0)/T_m \\in [0, 1]
+
+    (:func:`edt_tether.model.kernels.quintic_reference`.)
     """
 
     def __init__(self, start_m: float, end_m: float, duration_s: float,
@@ -44,10 +47,5 @@ class QuinticReference:
         return self.start_time_s + self.duration_s
 
     def __call__(self, time_s: float) -> ReferencePoint:
-        tau = min(max((time_s - self.start_time_s) / self.duration_s, 0.0), 1.0)
-        span = self.end_m - self.start_m
-        shape = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-        slope = 30.0 * tau**2 * (1.0 - tau) ** 2
-        curvature = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-        return ReferencePoint(self.start_m + span * shape, span * slope / self.duration_s,
-                              span * curvature / self.duration_s**2)
+        return ReferencePoint(*quintic_reference(self.start_m, self.end_m, self.duration_s,
+                                                 self.start_time_s, time_s))

@@ -12,7 +12,8 @@ alpha_min = k L / (2 EA), Eqs. (7), (11) and (20) give T = k L / (2 (alpha - alp
 .. math::  g(\\alpha) = L \\sin\\alpha - d\\,(\\alpha - \\alpha_{min}) = 0 .
 
 g is concave on (0, pi), positive at alpha_min and negative at pi, so it has exactly one root
-there, and Newton's method started to the right of it converges monotonically. Near the
+there, which a safeguarded Halley iteration finds (:func:`edt_tether.model.kernels.concave_root`,
+the kernel every path shares; this module adds the typed errors). Near the
 straight tether (alpha -> alpha_min) the tension grows without bound; the solver raises
 :class:`StraightTetherError` once it would exceed the tether's yield load instead of
 returning a huge or non-finite number.
@@ -23,13 +24,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from scipy.optimize import brentq
-
 from edt_tether.model.errors import StraightTetherError
+from edt_tether.model.kernels import arc_alpha, concave_root
 
 _PI = math.pi
-_MAX_NEWTON_ITERATIONS = 60
-_RELATIVE_TOLERANCE = 1.0e-15
 
 
 class ArcSolution(NamedTuple):
@@ -45,38 +43,15 @@ class ArcSolution(NamedTuple):
     """Radius of curvature R_t = T / (|I| B0) (m), Eq. (11)."""
 
 
-def _straight_limit(chord_m: float, load_n_m: float, length_m: float, stiffness_n: float,
-                    max_tension_n: float) -> float:
-    """Smallest admissible half-angle (tension = max_tension_n); raises if the root is below it."""
-    alpha_min = load_n_m * length_m / (2.0 * stiffness_n)
-    alpha_low = alpha_min + load_n_m * length_m / (2.0 * max_tension_n)
-    if alpha_low >= _PI or length_m * math.sin(alpha_low) - chord_m * (alpha_low - alpha_min) < 0.0:
-        raise StraightTetherError(
-            f"chord {chord_m:.6g} m of a {length_m:g} m tether carrying a load of {load_n_m:.4g} N/m "
-            f"needs a tension above the {max_tension_n:.4g} N limit (near-straight tether)"
-        )
-    return alpha_low
+def straight_tether_message(chord_m: float, load_n_m: float, length_m: float, max_tension_n: float) -> str:
+    """The sentence of a :class:`StraightTetherError` of the arc solve."""
+    return (f"chord {chord_m:.6g} m of a {length_m:g} m tether carrying a load of {load_n_m:.4g} N/m "
+            f"needs a tension above the {max_tension_n:.4g} N limit (near-straight tether)")
 
 
-def _concave_newton(length_m: float, chord_m: float, alpha_min: float, alpha_low: float,
-                    alpha_guess: float) -> float:
-    """Root in (alpha_low, pi) of g(alpha) = L sin(alpha) - d (alpha - alpha_min), concave."""
-    alpha = alpha_guess if alpha_low < alpha_guess < _PI else _PI
-    sin, cos = math.sin, math.cos
-    for _ in range(_MAX_NEWTON_ITERATIONS):
-        residual = length_m * sin(alpha) - chord_m * (alpha - alpha_min)
-        slope = length_m * cos(alpha) - chord_m
-        # g is concave: from the right of the root Newton is monotone; a step from the left
-        # may overshoot to the right, and the clamps keep every iterate inside the bracket.
-        new_alpha = alpha - residual / slope if slope < 0.0 else _PI
-        if new_alpha >= _PI:
-            new_alpha = 0.5 * (alpha + _PI)
-        elif new_alpha <= alpha_low:
-            new_alpha = 0.5 * (alpha + alpha_low)
-        if abs(new_alpha - alpha) <= _RELATIVE_TOLERANCE * new_alpha:
-            return new_alpha
-        alpha = new_alpha
-    return alpha
+def straight_chord_message(ratio: float) -> str:
+    """The sentence of a :class:`StraightTetherError` of :func:`inverse_sinc`."""
+    return f"chord-to-arc ratio {ratio!r} is not in (0, 1): straight tether"
 
 
 def inverse_sinc(ratio: float, alpha_guess_rad: float = _PI) -> float:
@@ -88,13 +63,13 @@ def inverse_sinc(ratio: float, alpha_guess_rad: float = _PI) -> float:
         If ratio >= 1 (a chord as long as the arc: straight tether).
     """
     if not 0.0 < ratio < 1.0:
-        raise StraightTetherError(f"chord-to-arc ratio {ratio!r} is not in (0, 1): straight tether")
-    return _concave_newton(1.0, ratio, 0.0, 0.0, alpha_guess_rad)
+        raise StraightTetherError(straight_chord_message(ratio))
+    return concave_root(1.0, ratio, 0.0, 0.0, alpha_guess_rad)[0]
 
 
 def solve_arc_alpha(chord_m: float, load_n_m: float, length_m: float, stiffness_n: float,
                     max_tension_n: float, alpha_guess_rad: float = _PI) -> float:
-    """Half-angle alpha of the arc by safeguarded Newton iteration on g(alpha).
+    """Half-angle alpha of the arc (:func:`edt_tether.model.kernels.arc_alpha`).
 
     Parameters
     ----------
@@ -114,9 +89,10 @@ def solve_arc_alpha(chord_m: float, load_n_m: float, length_m: float, stiffness_
     StraightTetherError
         If the tension would exceed ``max_tension_n``.
     """
-    alpha_min = load_n_m * length_m / (2.0 * stiffness_n)
-    alpha_low = _straight_limit(chord_m, load_n_m, length_m, stiffness_n, max_tension_n)
-    return _concave_newton(length_m, chord_m, alpha_min, alpha_low, alpha_guess_rad)
+    alpha = arc_alpha(chord_m, load_n_m, length_m, stiffness_n, max_tension_n, alpha_guess_rad)[0]
+    if alpha < 0.0:
+        raise StraightTetherError(straight_tether_message(chord_m, load_n_m, length_m, max_tension_n))
+    return alpha
 
 
 def arc_from_alpha(alpha_rad: float, load_n_m: float, length_m: float,
@@ -143,6 +119,8 @@ def solve_arc_alpha_brentq(chord_m: float, load_n_m: float, length_m: float,
     written as a function of the tension, independently of the Newton form above. Used by tests
     and by the benchmark's straightforward baseline.
     """
+    from scipy.optimize import brentq
+
     def chord_error(tension_n: float) -> float:
         stretch = 1.0 + tension_n / stiffness_n
         alpha = load_n_m * stretch * length_m / (2.0 * tension_n)
@@ -151,9 +129,7 @@ def solve_arc_alpha_brentq(chord_m: float, load_n_m: float, length_m: float,
     alpha_min = load_n_m * length_m / (2.0 * stiffness_n)
     tension_low = load_n_m * length_m / (2.0 * (_PI - alpha_min)) * (1.0 + 1.0e-12)
     if chord_error(max_tension_n) < 0.0:
-        raise StraightTetherError(
-            f"chord {chord_m:.6g} m needs a tension above the {max_tension_n:.4g} N limit"
-        )
+        raise StraightTetherError(straight_tether_message(chord_m, load_n_m, length_m, max_tension_n))
     tension = brentq(chord_error, tension_low, max_tension_n, xtol=1.0e-300, rtol=1.0e-15,
                      maxiter=500)
     return load_n_m * (1.0 + tension / stiffness_n) * length_m / (2.0 * tension)

@@ -23,22 +23,6 @@ IGRF2000_H11_T = 5186.1e-9
 #: Magnitude of the IGRF-2000 dipole at the reference radius, on the dipole equator (T).
 IGRF2000_DIPOLE_T = math.sqrt(IGRF2000_G10_T**2 + IGRF2000_G11_T**2 + IGRF2000_H11_T**2)
 
-#: (name, lower bound, upper bound, lower bound inclusive) of every parameter.
-_RANGES: dict[str, tuple[float, float, bool]] = {
-    "orbit_radius_m": (6.5e6, 5.0e7, True),
-    "tether_length_m": (1.0, 1.0e5, True),
-    "tether_radius_m": (1.0e-5, 0.05, True),
-    "youngs_modulus_pa": (1.0e6, 1.0e12, True),
-    "resistivity_ohm_m": (1.0e-10, 1.0e-3, True),
-    "yield_strength_pa": (1.0e3, 1.0e10, True),
-    "subsatellite_mass_kg": (0.0, 1.0e5, False),
-    "gm_m3_s2": (1.0e10, 1.0e18, True),
-    "field_surface_tesla": (1.0e-7, 1.0e-2, True),
-    "field_reference_radius_m": (1.0e6, 1.0e8, True),
-    "min_current_a": (0.0, 1.0, True),
-}
-
-
 @dataclass(frozen=True)
 class TetherParameters:
     """Parameters of the massless flexible electrodynamic tether (paper, Sec. II-III).
@@ -60,6 +44,9 @@ class TetherParameters:
     field_reference_radius_m : radius at which ``field_surface_tesla`` holds (m).
     include_quadratic_emf : keep the second term (1/2) w p_AB^2 of Eq. (14) (default True).
     min_current_a : below this |I| (A) the model raises ZeroCurrentError.
+    max_current_a : the plasma contactor's current limit |I| <= I_max (A); 0: no limit.
+
+    Allowed values: :data:`edt_tether.settings.TETHER` (the one definition of each).
     """
 
     orbit_radius_m: float = 7671.0e3
@@ -74,21 +61,13 @@ class TetherParameters:
     field_reference_radius_m: float = IGRF_REFERENCE_RADIUS_M
     include_quadratic_emf: bool = True
     min_current_a: float = 1.0e-7
+    max_current_a: float = 0.0
 
     def __post_init__(self) -> None:
-        for name, (low, high, low_inclusive) in _RANGES.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f"{name} must be a number, got {value!r}")
-            ok = math.isfinite(value) and value <= high
-            ok = ok and (value >= low if low_inclusive else value > low)
-            if not ok:
-                bracket = "[" if low_inclusive else "("
-                raise ParameterError(
-                    f"{name} = {value!r} is outside its allowed range {bracket}{low:g}, {high:g}]"
-                )
-        if not isinstance(self.include_quadratic_emf, bool):
-            raise ParameterError("include_quadratic_emf must be true or false")
+        from edt_tether.settings import TETHER
+
+        for setting in TETHER:
+            object.__setattr__(self, setting.leaf, setting.validate(getattr(self, setting.leaf)))
 
     def with_changes(self, **changes: float) -> TetherParameters:
         """Return a copy with some parameters replaced (validated again)."""
@@ -96,6 +75,11 @@ class TetherParameters:
         if unknown:
             raise ParameterError(f"unknown tether parameter(s): {', '.join(sorted(unknown))}")
         return replace(self, **changes)
+
+    @property
+    def current_limit_a(self) -> float:
+        """|I| the laws must not exceed (A): ``max_current_a``, or inf without a limit."""
+        return self.max_current_a if self.max_current_a > 0.0 else math.inf
 
     @property
     def area_m2(self) -> float:

@@ -21,7 +21,6 @@ parameter and what is allowed; a rejected start-up value raises :class:`ConfigEr
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -40,7 +39,9 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from edt_tether.model.parameters import _RANGES as TETHER_RANGES
+from edt_tether.model.errors import ParameterError
+from edt_tether.settings import TETHER, Setting, nest
+from edt_tether.settings import flatten as _flatten
 
 _TYPES = {
     float: ParameterType.PARAMETER_DOUBLE,
@@ -57,10 +58,12 @@ class ConfigError(Exception):
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One ROS parameter: type, meaning, allowed values.
+    """One ROS parameter: its :class:`~edt_tether.settings.Setting` (type, range, meaning) and
+    whether it is read-only.
 
-    ``kind`` is ``float``, ``int``, ``bool``, ``str`` or ``list`` (a double array of
-    ``length`` elements, each in [low, high]). ``low``/``high`` are inclusive bounds.
+    A parameter that is a scenario key has the key's setting (:meth:`of`); a node's own
+    parameter defines its setting here: ``kind`` is ``float``, ``int``, ``bool``, ``str`` or
+    ``list`` (a double array of ``length`` elements, each in [low, high]).
     """
 
     name: str
@@ -69,44 +72,56 @@ class ParamSpec:
     unit: str = ""
     low: float | None = None
     high: float | None = None
-    choices: tuple[str, ...] = ()
+    choices: tuple[Any, ...] = ()
     length: int | None = None
     read_only: bool = False
+    setting: Setting | None = None
+
+    @classmethod
+    def of(cls, setting: Setting, read_only: bool = False, name: str | None = None) -> ParamSpec:
+        """The parameter of a scenario key (named by the key unless ``name`` is given)."""
+        return cls(name or setting.key, setting.kind, setting.description, setting.unit, setting.low,
+                   setting.high, setting.choices, setting.length, read_only, setting)
+
+    @property
+    def definition(self) -> Setting:
+        """The setting that defines the allowed values."""
+        if self.setting is not None:
+            return self.setting
+        return Setting(self.name, self.kind, self.description, self.unit, self.low, self.high,
+                       choices=self.choices, length=self.length)
 
     def allowed(self) -> str:
         """What values are allowed, as a phrase (also the descriptor's constraints)."""
-        unit = f" {self.unit}" if self.unit else ""
-        if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind is list:
-            return f"{self.length} numbers, each in [{self.low:g}, {self.high:g}]{unit}"
-        if self.low is not None:
-            return f"[{self.low:g}, {self.high:g}]{unit}"
-        return "true or false" if self.kind is bool else "any value"
+        if self.setting is not None and self.setting.nullable:
+            return f"0 (the same as quadrant) or {self.setting.allowed().removeprefix('null or ')}"
+        return self.definition.allowed()
 
     def descriptor(self) -> ParameterDescriptor:
         descriptor = ParameterDescriptor(
             name=self.name, type=_TYPES[self.kind], read_only=self.read_only,
             description=self.description + (f" [{self.unit}]" if self.unit else ""),
             additional_constraints=self.allowed())
-        if self.kind is float and self.low is not None:
+        low, high = self.low, self.high
+        if self.choices and self.kind is int:
+            low, high = min(self.choices), max(self.choices)
+            if self.setting is not None and self.setting.nullable:
+                low = 0
+        if self.kind is float and low is not None:
             descriptor.floating_point_range = [
-                FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        elif self.kind is int and self.low is not None:
-            descriptor.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high),
-                                                     step=1)]
+                FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+        elif self.kind is int and low is not None:
+            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
         return descriptor
 
     def check(self, value: Any) -> str | None:
         """The reason ``value`` is not allowed (what rclpy's descriptor does not check), or None."""
-        if self.choices and value not in self.choices:
-            return f"{self.name} = {value!r} must be {self.allowed()}"
-        if self.kind is list:
-            values = list(value)
-            ok = len(values) == self.length and all(
-                math.isfinite(v) and self.low <= v <= self.high for v in values)
-            if not ok:
-                return f"{self.name} = {values!r} must be {self.allowed()}"
+        if self.setting is not None and self.setting.nullable and value == 0:
+            return None
+        try:
+            self.definition.validate(list(value) if self.kind is list else value, self.name)
+        except ParameterError as error:
+            return str(error)
         return None
 
     def coerce(self, value: Any) -> Any:
@@ -120,27 +135,8 @@ class ParamSpec:
         return value
 
 
-_TETHER_TEXT = {
-    "orbit_radius_m": ("radius R0 of B's circular equatorial orbit", "m"),
-    "tether_length_m": ("unstretched tether length L", "m"),
-    "tether_radius_m": ("radius of the tether's circular cross section", "m"),
-    "youngs_modulus_pa": ("Young's modulus E of the tether, Eq. (2)", "Pa"),
-    "resistivity_ohm_m": ("resistivity of the conductor", "ohm m"),
-    "yield_strength_pa": ("stress at which the tether yields (the model's tension limit)", "Pa"),
-    "subsatellite_mass_kg": ("mass m_A of subsatellite A", "kg"),
-    "gm_m3_s2": ("Earth's gravitational parameter GM", "m^3/s^2"),
-    "field_surface_tesla": ("dipole field on the magnetic equator at the reference radius", "T"),
-    "field_reference_radius_m": ("radius at which field_surface_tesla holds", "m"),
-    "min_current_a": ("below this |I| the model reports zero current (no authority)", "A"),
-}
-
 #: The tether's physical parameters, read-only: the model and equilibria are built from them.
-TETHER_SPECS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(f"tether.{name}", float, text, unit, low=TETHER_RANGES[name][0],
-              high=TETHER_RANGES[name][1], read_only=True)
-    for name, (text, unit) in _TETHER_TEXT.items()
-) + (ParamSpec("tether.include_quadratic_emf", bool,
-               "keep the (1/2) w |p_AB|^2 term of the EMF, Eq. (14)", read_only=True),)
+TETHER_SPECS: tuple[ParamSpec, ...] = tuple(ParamSpec.of(setting, read_only=True) for setting in TETHER)
 
 
 #: Every node's /diagnostics heartbeat interval.
@@ -154,28 +150,6 @@ OBSERVER_COUNT_SPEC = ParamSpec("observer_count", int, "readers besides the loop
 JOIN_SETTLE_SPEC = ParamSpec("join_settle_s", float, "wall time the node holds its first loop samples, "
                              "then answers only the newest valid one (a respawn receives up to 1000 "
                              "old samples at once; 0: off)", "s", 0.0, 10.0, read_only=True)
-
-
-def _flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    flat: dict[str, Any] = {}
-    for key, value in values.items():
-        if isinstance(value, Mapping):
-            flat.update(_flatten(value, f"{prefix}{key}."))
-        else:
-            flat[f"{prefix}{key}"] = value
-    return flat
-
-
-def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Dotted names -> nested dicts (the YAML layout)."""
-    nested: dict[str, Any] = {}
-    for name, value in flat.items():
-        *parents, leaf = name.split(".")
-        level = nested
-        for parent in parents:
-            level = level.setdefault(parent, {})
-        level[leaf] = value
-    return nested
 
 
 def default_config_text(node_name: str) -> str:

@@ -455,7 +455,7 @@ def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
     # starting at 0 the actuator never sees one below its minimum, so the controller counts.
     min_ohm = 0.0 if scenario.actuator == "ideal" else scenario.potentiometer.min_ohm
     result.infeasible_command_count = actuator_infeasible + (controller_infeasible if min_ohm == 0.0 else 0)
-    result.authority_lost_count = observer.counter("controller_node", "authority_lost")
+    result.reported_authority_lost = observer.counter("controller_node", "authority_lost")
     switch = [t for t, mode in zip(result.time_s, result.modes, strict=True)
               if mode == ControlMode.HYBRID_LINEAR]
     result.hybrid_switch_time_s = switch[0] if switch else None
