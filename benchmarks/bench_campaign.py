@@ -1,0 +1,134 @@
+"""Campaign engine: 10^4 Fig.-8-length closed loops on this machine, against simulate().
+
+The cases (60,000 s, 10 s control period, 6,001 steps each):
+
+- 5,000 linear-law recoveries of the 10 ohm equilibrium (quadrant 3, the paper's poles) from
+  offsets drawn normal(0, 150 m) in x and y;
+- 5,000 feedback-linearization maneuvers of Fig. 8 (10 -> 50 ohm) with the subsatellite mass
+  drawn uniform(27, 33 kg): every case solves its own start and target equilibria.
+
+Printed, all measured in this invocation (the numba cache is warmed first, and reported):
+
+1. the wall time of the 10^4 cases on a local cluster of 2 workers (target <= 60 s);
+2. per-core throughput against simulate() on the first cases of both SPECs, run here one
+   after the other (target >= 50x);
+3. the throughput of 2 workers against 1 worker on the same 2,000 cases (target >= 1.7x).
+
+A machine whose second core is busy with something else misses 1 and 3: run it on a quiet one.
+
+Exit status 1 if a target is missed.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from edt_tether.batch import compiled_kernels
+from edt_tether.campaign.engine import close_client, open_client, run_campaign, warm_up
+from edt_tether.campaign.spec import parse_spec
+from edt_tether.simulation import simulate
+
+CASES_PER_SPEC = 5000
+BASELINE_CASES = 6
+SCALING_CASES = 2000
+#: Smaller chunks for the scaling run, so that both workers stay busy to the end.
+SCALING_CHUNK = 100
+TARGET_WALL_S = 60.0
+TARGET_PER_CORE_RATIO = 50.0
+TARGET_SCALING = 1.7
+
+
+def linear_spec(count: int, chunk_size: int = 250) -> dict:
+    return {"base": {"controller": "linear", "from_res_u_ohm": 10.0, "to_res_u_ohm": 10.0, "quadrant": 3,
+                     "duration_s": 60000.0},
+            "samples": {"count": count, "seed": 1,
+                        "vary": {"initial_offset_m.0": {"normal": [0.0, 150.0]},
+                                 "initial_offset_m.1": {"normal": [0.0, 150.0]}}},
+            "chunk_size": chunk_size}
+
+
+def fl_spec(count: int, chunk_size: int = 250) -> dict:
+    return {"base": {"controller": "fl", "from_res_u_ohm": 10.0, "to_res_u_ohm": 50.0, "quadrant": 3,
+                     "maneuver_time_s": 30000.0, "duration_s": 60000.0},
+            "samples": {"count": count, "seed": 2,
+                        "vary": {"tether.subsatellite_mass_kg": {"uniform": [27.0, 33.0]}}},
+            "chunk_size": chunk_size}
+
+
+def run(specs: list[dict], workers: int, root: Path) -> tuple[float, int, float]:
+    """(wall time of the cases, cases, startup) of the SPECs on a new local cluster."""
+    started = time.perf_counter()
+    client, count = open_client(workers, None)
+    try:
+        warm_up(client)
+        startup_s = time.perf_counter() - started
+        wall, cases = 0.0, 0
+        for index, document in enumerate(specs):
+            spec = parse_spec(document, check_cases=False)
+            out = root / f"w{workers}-{index}"
+            shutil.rmtree(out, ignore_errors=True)
+            result = run_campaign(spec, out, client, count, None)
+            assert not result.failed_chunks, result.failed_chunks
+            wall += result.summary["wall_time_s"]
+            cases += result.summary["cases_run"]
+    finally:
+        close_client(client)
+    return wall, cases, startup_s
+
+
+def main() -> int:
+    started = time.perf_counter()
+    compiled_kernels().run_table  # noqa: B018 - compile (or load) before timing
+    from edt_tether.batch import prepare
+    from edt_tether.batch import run as run_batch
+
+    warm_case = prepare(parse_spec(fl_spec(1), check_cases=False).scenario(0))
+    run_batch([warm_case])
+    print(f"numba kernels compiled or loaded in {time.perf_counter() - started:.1f} s (not timed below)")
+
+    baseline_scenarios = []
+    for document in (linear_spec(BASELINE_CASES // 2), fl_spec(BASELINE_CASES // 2)):
+        spec = parse_spec(document, check_cases=False)
+        baseline_scenarios += [spec.scenario(i) for i in range(spec.cases)]
+    t0 = time.perf_counter()
+    for scenario in baseline_scenarios:
+        simulate(scenario)
+    simulate_per_case_s = (time.perf_counter() - t0) / len(baseline_scenarios)
+    t0 = time.perf_counter()
+    run_batch([prepare(s) for s in baseline_scenarios] * 20)
+    batch_per_case_s = (time.perf_counter() - t0) / (20 * len(baseline_scenarios))
+
+    with tempfile.TemporaryDirectory(prefix="bench_campaign_") as tmp:
+        root = Path(tmp)
+        wall, cases, startup = run([linear_spec(CASES_PER_SPEC), fl_spec(CASES_PER_SPEC)], 2, root)
+        per_core = cases / wall / 2.0
+        half = SCALING_CASES // 2
+        scaling_specs = [linear_spec(half, SCALING_CHUNK), fl_spec(half, SCALING_CHUNK)]
+        wall_1, cases_1, _ = run(scaling_specs, 1, root)
+        wall_2, cases_2, _ = run(scaling_specs, 2, root)
+    ratio = per_core * simulate_per_case_s
+    scaling = (cases_2 / wall_2) / (cases_1 / wall_1)
+    print(f"simulate(): {simulate_per_case_s * 1e3:.0f} ms per case (mean of {len(baseline_scenarios)}); "
+          f"batch kernel in this process: {batch_per_case_s * 1e3:.2f} ms per case")
+    checks = [
+        (f"1. {cases} cases on 2 workers: {wall:.1f} s wall ({cases / wall:.0f} cases/s; cluster start and "
+         f"warm-up {startup:.1f} s more)", wall <= TARGET_WALL_S, f"<= {TARGET_WALL_S:g} s"),
+        (f"2. per-core throughput {per_core:.1f} cases/s = {ratio:.0f}x simulate() "
+         f"({1.0 / simulate_per_case_s:.2f} cases/s)", ratio >= TARGET_PER_CORE_RATIO,
+         f">= {TARGET_PER_CORE_RATIO:g}x"),
+        (f"3. 2 workers {cases_2 / wall_2:.0f} cases/s vs 1 worker {cases_1 / wall_1:.0f} cases/s: "
+         f"{scaling:.2f}x", scaling >= TARGET_SCALING, f">= {TARGET_SCALING:g}x"),
+    ]
+    failed = 0
+    for text, ok, target in checks:
+        print(f"{'PASS' if ok else 'FAIL'}  {text}  (target {target})")
+        failed += not ok
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,210 @@
+"""Batch kernel: many closed-loop runs per call, from the same kernels compiled by numba.
+
+A case is a :class:`~edt_tether.scenario.Scenario`. :func:`prepare` builds its objects exactly
+as ``edt simulate`` does (:func:`edt_tether.scenario.build`: equilibria, gains, reference,
+actuator) and takes their kernel settings; :func:`run` packs a list of prepared cases into
+float tables and runs :func:`edt_tether.model.kernels.run_table` on them, compiled
+(:func:`compiled_kernels`), or interpreted for a check; :func:`summary` turns a case's
+outcome into the keys of ``edt simulate --json`` with the sentences of :mod:`edt_tether.loop`.
+
+Decision, measured (docs/batch.md): the kernels are one source, run interpreted by the scalar
+path (``simulate()``, the ROS nodes) and compiled here, so ``edt simulate`` and a node start
+without importing numba (0.9 s here) or compiling, while a campaign runs the same arithmetic
+50-100x faster. A case's outcome equals ``edt simulate`` of its scenario
+(tests/integration/test_batch.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+import types
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from edt_tether.loop import (
+    Failure,
+    controller_failure,
+    diverged_sentence,
+    divergence_limit_m,
+    plant_failure,
+    summary_from_totals,
+    window_start_s,
+)
+from edt_tether.model import kernels
+from edt_tether.model.dynamics import model_error
+from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
+from edt_tether.model.errors import ParameterError
+from edt_tether.model.parameters import TetherParameters
+from edt_tether.scenario import Scenario, ScenarioSetup, build
+
+
+@functools.cache
+def compiled_kernels() -> types.SimpleNamespace:
+    """Every function of :mod:`edt_tether.model.kernels`, compiled by numba (cached on disk).
+
+    Each function is cloned with a namespace in which the other kernels are their compiled
+    versions, so that a compiled kernel calls compiled kernels; the interpreted module stays
+    as it is for the scalar path in the same process. All kernels live in one file, whose
+    change invalidates numba's cache of every one of them.
+    """
+    import numba
+
+    namespace: dict[str, Any] = dict(vars(kernels))
+    functions = [name for name, value in vars(kernels).items()
+                 if isinstance(value, types.FunctionType) and value.__module__ == kernels.__name__]
+    for name in functions:
+        function = getattr(kernels, name)
+        clone = types.FunctionType(function.__code__, namespace, name, function.__defaults__,
+                                   function.__closure__)
+        clone.__qualname__ = function.__qualname__
+        clone.__doc__ = function.__doc__
+        namespace[name] = numba.njit(cache=True, nogil=True, error_model="numpy")(clone)
+    return types.SimpleNamespace(**{name: namespace[name] for name in functions})
+
+
+class PreparedCase(NamedTuple):
+    """A case's kernel inputs, and what its summary needs besides the outcome."""
+
+    constants: kernels.ModelConstants
+    law: kernels.LawSettings
+    law_state: kernels.LawState
+    potentiometer: kernels.PotentiometerSettings
+    plan: kernels.CasePlan
+    scenario: Scenario
+    target: Equilibrium
+
+
+@functools.lru_cache(maxsize=4096)
+def _equilibrium(res_u_ohm: float, quadrant: int, tether: TetherParameters) -> Equilibrium:
+    """:func:`equilibrium_in_quadrant` with the compiled polish (cached)."""
+    return equilibrium_in_quadrant(res_u_ohm, quadrant, tether, compiled_kernels().polish_rest_point)
+
+
+def _build(scenario: Scenario) -> ScenarioSetup:
+    """:func:`edt_tether.scenario.build`, with the equilibria of repeated parameters cached."""
+    return build(scenario, equilibrium=_equilibrium)
+
+
+def prepare(scenario: Scenario) -> PreparedCase:
+    """The kernel inputs of ``scenario``, from the objects ``edt simulate`` would build.
+
+    Raises
+    ------
+    ParameterError
+        If the scenario has no start or target equilibrium (as ``edt simulate`` does).
+    """
+    setup = _build(scenario)
+    controller = setup.controller
+    law = controller.law
+    law_state = getattr(controller, "state", None)
+    if law_state is None:
+        nonlinear = getattr(controller, "nonlinear", None)
+        law_state = (nonlinear.state if nonlinear is not None
+                     else kernels.LawState(0.0, math.pi, math.nan))
+    actuator = setup.actuator
+    start = setup.initial_state
+    target = setup.target
+    plan = kernels.CasePlan(
+        start[0], start[1], start[2], start[3], actuator.wiper_ohm, scenario.step_count,
+        scenario.control_period_s, scenario.substep_s, target.x_m, target.y_m,
+        divergence_limit_m(start, target.x_m, target.y_m, scenario.divergence_error_m),
+        window_start_s(scenario.controller, scenario.maneuver_time_s))
+    return PreparedCase(setup.model.constants, law, law_state, actuator.config.settings(), plan, scenario,
+                        target)
+
+
+def _table(rows: Sequence[tuple]) -> np.ndarray:
+    """NamedTuples of numbers (bools, ints, floats) as a 2-D float array, fields in order."""
+    return np.array([[float(value) for value in row] for row in rows], dtype=float).reshape(len(rows), -1)
+
+
+def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
+    """Every case's outcome row (:data:`edt_tether.model.kernels.OUTCOME_COLUMNS` floats)."""
+    out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
+    if not cases:
+        return out
+    tables = [_table([getattr(case, name) for case in cases])
+              for name in ("constants", "law", "law_state", "potentiometer", "plan")]
+    run_table = compiled_kernels().run_table if compiled else kernels.run_table
+    run_table(*tables, out)
+    return out
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A case's outcome row, read."""
+
+    totals: kernels.RunTotals
+    failure: Failure
+    failure_time_s: float
+    status: int
+    failure_x_m: float
+    failure_y_m: float
+    failure_detail: float
+    infeasible_count: int
+    range_limited_count: int
+    rate_limited_count: int
+    switch_time_s: float
+
+    @classmethod
+    def from_row(cls, row: np.ndarray) -> Outcome:
+        counts = (0, 4, 5, 7)
+        totals = kernels.RunTotals(*(int(row[k]) if k in counts else float(row[k]) for k in range(15)))
+        return cls(totals, Failure(int(row[15])), float(row[16]), int(row[17]), float(row[18]),
+                   float(row[19]), float(row[20]), int(row[21]), int(row[22]), int(row[23]), float(row[24]))
+
+
+def failure_sentence(case: PreparedCase, outcome: Outcome) -> str | None:
+    """The ``failure`` sentence ``simulate()`` gives the same event (:mod:`edt_tether.loop`)."""
+    if outcome.failure == Failure.NONE:
+        return None
+    if outcome.failure == Failure.DIVERGED:
+        return diverged_sentence(case.plan.divergence_limit_m, outcome.failure_time_s)
+    error = model_error(case.scenario.tether, outcome.status, outcome.failure_x_m, outcome.failure_y_m,
+                        outcome.failure_detail, outcome.failure_detail)
+    if outcome.failure == Failure.CONTROLLER:
+        return controller_failure(outcome.failure_time_s, error)
+    return plant_failure(outcome.failure_time_s, error)
+
+
+def summary(case: PreparedCase, row: np.ndarray, wall_time_s: float = math.nan) -> dict[str, Any]:
+    """The keys of ``edt simulate --json`` for a case's outcome row."""
+    outcome = Outcome.from_row(row)
+    scenario = case.scenario
+    switch = outcome.switch_time_s
+    return summary_from_totals(
+        outcome.totals, failure=failure_sentence(case, outcome), controller=scenario.controller,
+        target_x_m=case.target.x_m, target_y_m=case.target.y_m,
+        x_tolerance_m=scenario.convergence_x_tolerance_m, y_bound_m=scenario.convergence_y_bound_m,
+        infeasible_command_count=outcome.infeasible_count,
+        hybrid_switch_time_s=None if math.isnan(switch) else switch, wall_time_s=wall_time_s)
+
+
+def simulate_many(scenarios: Sequence[Scenario], compiled: bool = True) -> list[dict[str, Any]]:
+    """The summary of every scenario, or ``{"ok": False, "failure": reason}`` for one that has
+    no equilibrium; never raises for one case."""
+    prepared: list[PreparedCase | None] = []
+    errors: list[str | None] = []
+    for scenario in scenarios:
+        try:
+            prepared.append(prepare(scenario))
+            errors.append(None)
+        except ParameterError as error:
+            prepared.append(None)
+            errors.append(str(error))
+    ready = [case for case in prepared if case is not None]
+    started = time.perf_counter()
+    rows = iter(run(ready, compiled))
+    per_case_s = (time.perf_counter() - started) / max(1, len(ready))
+    summaries = []
+    for case, error in zip(prepared, errors, strict=True):
+        if case is None:
+            summaries.append({"ok": False, "converged": False, "failure": error})
+        else:
+            summaries.append(summary(case, next(rows), per_case_s))
+    return summaries
