@@ -60,8 +60,12 @@ $(STAMP_INTERFACES): $(STAMP_PINNED) $(INTERFACE_FILES)
 		$(VPY) -m pip install --no-build-isolation --no-deps ./msg_defs/edt_interfaces
 	touch $@
 
+# compat: a plain path in a .pth file instead of setuptools' import-hook finder, which every
+# interpreter start would import (twice: the ROS wheels' bootstrapper re-executes Python).
+# compileall: the tree's bytecode, read even where PYTHONDONTWRITEBYTECODE is set.
 $(STAMP_EDT): $(STAMP_PINNED) $(EDT_FILES)
-	$(VPY) -m pip install --no-deps -e ./src/edt_tether
+	$(VPY) -m pip install --no-deps -e ./src/edt_tether --config-settings editable_mode=compat
+	$(VPY) -m compileall -q src/edt_tether/edt_tether > /dev/null
 	touch $@
 
 $(STAMP): $(STAMP_PINNED) $(STAMP_INTERFACES) $(STAMP_EDT)

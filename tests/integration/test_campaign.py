@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-
 from edt_tether.campaign import command
 from edt_tether.campaign.engine import NONDETERMINISTIC_COLUMNS, SUMMARY_KEYS
 from edt_tether.campaign.spec import parse_spec
@@ -128,26 +127,20 @@ def test_every_dispersed_value_reaches_its_case(local_run: Path) -> None:
             assert other is None or row["final_state"] is None or other != row["final_state"], key
 
 
-def test_results_do_not_depend_on_workers_chunks_or_order(local_run: Path, tmp_path: Path) -> None:
-    other = dict(SPEC, chunk_size=7)
+def test_results_do_not_depend_on_workers_chunks_or_order_and_a_lost_chunk_is_redone(
+        local_run: Path, tmp_path: Path) -> None:
+    spec_path = _write(tmp_path, dict(SPEC, chunk_size=7))
     out = tmp_path / "one_worker"
-    done = _campaign(str(_write(tmp_path, other)), "--out", str(out), "--workers", "1", "--no-plots")
-    assert done.returncode == 0, done.stderr
-    assert _rows(out) == _rows(local_run)
-
-
-def test_rerun_skips_finished_chunks_and_redoes_a_lost_one(local_run: Path, tmp_path: Path) -> None:
-    out = tmp_path / "resume"
-    spec_path = _write(tmp_path, SPEC)
     first = _campaign(str(spec_path), "--out", str(out), "--workers", "1", "--no-plots")
     assert first.returncode == 0, first.stderr
+    assert _rows(out) == _rows(local_run)
     chunks = sorted((out / "chunks").glob("*.parquet"))
-    assert len(chunks) == 5  # 24 cases in chunks of 5
+    assert len(chunks) == 4  # 24 cases in chunks of 7
     chunks[2].unlink()
     again = _campaign(str(spec_path), "--out", str(out), "--workers", "1", "--no-plots", "--json")
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)
-    assert (summary["cases_run"], summary["cases_resumed"]) == (5, 19)
+    assert (summary["cases_run"], summary["cases_resumed"]) == (7, 17)
     assert _rows(out) == _rows(local_run)
 
 
@@ -237,7 +230,8 @@ BAD_SPECS = [
     ({"grid": {"k1_per_s": 0.01}}, "grid.k1_per_s must be a list of values"),
     ({"samples": {"count": 0, "vary": {"k1_per_s": {"uniform": [0.01, 0.02]}}}},
      "samples.count = 0 must be an integer"),
-    ({"samples": {"count": 3, "vary": {"k1_per_s": {"beta": [1, 2]}}}}, "samples.vary.k1_per_s must be one of"),
+    ({"samples": {"count": 3, "vary": {"k1_per_s": {"beta": [1, 2]}}}},
+     "samples.vary.k1_per_s must be one of"),
     ({"samples": {"count": 3, "vary": {"k1_per_s": {"uniform": [0.02, 0.01]}}}},
      "samples.vary.k1_per_s.uniform = [0.02, 0.01]: lo must be below hi"),
     ({"samples": {"count": 3, "vary": {"k1_per_s": {"normal": [0.01, 0.0]}}}},
@@ -255,7 +249,8 @@ BAD_SPECS = [
 
 
 @pytest.mark.parametrize(("spec", "message"), BAD_SPECS)
-def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, spec: dict, message: str) -> None:
+def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, spec: dict,
+                                                       message: str) -> None:
     out = tmp_path / "out"
     code = command.main([str(_write(tmp_path, spec)), "--out", str(out)])
     captured = capsys.readouterr()
@@ -269,7 +264,8 @@ def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, s
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["--workers", "0"], "argument --workers: must be an integer in [1, 1024], got 0"),
-    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "argument --workers: not allowed with --scheduler"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+     "argument --workers: not allowed with --scheduler"),
 ])
 def test_bad_arguments_exit_2(tmp_path: Path, capsys, argv: list[str], message: str) -> None:
     with pytest.raises(SystemExit) as exit_:

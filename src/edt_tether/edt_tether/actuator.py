@@ -38,16 +38,20 @@ class PotentiometerConfig:
     quantization_ohm: float = 0.1
 
     def __post_init__(self) -> None:
+        # the physical invariants (the ideal actuator has inf limits); the allowed ranges of
+        # a scenario's values are edt_tether.settings.POTENTIOMETER's
         if not (math.isfinite(self.min_ohm) and self.min_ohm >= 0.0):
-            raise ParameterError(f"min_ohm = {self.min_ohm!r} must be finite and >= 0")
+            raise ParameterError(f"potentiometer.min_ohm = {self.min_ohm!r} must be finite and >= 0")
         if not (self.max_ohm > self.min_ohm):
-            raise ParameterError(f"max_ohm = {self.max_ohm!r} must be > min_ohm = {self.min_ohm!r}")
+            raise ParameterError(f"potentiometer.max_ohm = {self.max_ohm!r} must be > "
+                                 f"potentiometer.min_ohm = {self.min_ohm!r}")
         if not self.rate_limit_ohm_s > 0.0:
-            raise ParameterError(f"rate_limit_ohm_s = {self.rate_limit_ohm_s!r} must be > 0 (inf allowed)")
+            raise ParameterError(f"potentiometer.rate_limit_ohm_s = {self.rate_limit_ohm_s!r} must be > 0 "
+                                 "(inf allowed)")
         for name in ("time_constant_s", "quantization_ohm"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ParameterError(f"{name} = {value!r} must be finite and >= 0")
+                raise ParameterError(f"potentiometer.{name} = {value!r} must be finite and >= 0")
 
     @classmethod
     def ideal(cls) -> PotentiometerConfig:

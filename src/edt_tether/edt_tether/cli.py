@@ -125,6 +125,23 @@ def check_output_path(path: str, flag: str) -> None:
         raise ParameterError(f"argument {flag}: cannot write {path}: {reason}")
 
 
+def check_output_dir(path: str, flag: str) -> None:
+    """Create the output directory ``path`` (and its parents) or refuse it, before a run.
+
+    Raises
+    ------
+    ParameterError
+        ``argument <flag>: cannot write <path>: <reason>``.
+    """
+    target = Path(path)
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError(f"argument {flag}: cannot write {path}: {error.strerror or error}") from None
+    if not os.access(target, os.W_OK):
+        raise ParameterError(f"argument {flag}: cannot write {path}: permission denied")
+
+
 def write_outputs(writers: list[tuple[str, str, Any]]) -> list[str]:
     """Run every ``(flag, path, write)``; the one-line errors of those that failed."""
     errors = []
@@ -323,6 +340,7 @@ def _print_run(summary: dict[str, Any], setup: Any) -> None:
 def _reproduce(args: argparse.Namespace) -> int:
     from edt_tether.analysis.reproduce import reproduce
 
+    check_output_dir(args.out, "--out")
     claims = reproduce(Path(args.out), quick=args.quick, progress=not args.no_progress)
     for claim in claims:
         print(f"{claim.verdict:>16}  {claim.claim_id}")

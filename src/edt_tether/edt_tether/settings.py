@@ -323,6 +323,12 @@ def validate_scenario_values(values: Mapping[str, Any], where: str = "") -> dict
 
 def _checked(key: str, value: Any, where: str) -> Any:
     if key not in SCENARIO:
+        parts = key.split(".")
+        for end in range(len(parts) - 1, 0, -1):
+            prefix = ".".join(parts[:end])
+            if prefix in SCENARIO:
+                raise ParameterError(f"{where}{prefix} = {{{'.'.join(parts[end:])}: ...}}: a mapping where a "
+                                     "value belongs")
         raise ParameterError(f"{where}{key}: unknown scenario key")
     return SCENARIO[key].validate(value, f"{where}{key}")
 

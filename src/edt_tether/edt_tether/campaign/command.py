@@ -126,7 +126,7 @@ def _run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     client, workers = open_client(args.workers or os.cpu_count() or 1, args.scheduler)
     try:
-        warm_up(client)
+        warm_up(client, spec)
         startup_s = time.perf_counter() - started
         run = run_campaign(spec, out, client, workers, args.scheduler, progress, startup_s)
     finally:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -134,13 +133,10 @@ def prepare_directory(spec: CampaignSpec, out: Path) -> None:
     ParameterError
         If ``out`` holds the results of another SPEC, or cannot be written.
     """
+    from edt_tether.cli import check_output_dir
+
     spec_path = out / "spec.json"
-    try:
-        (out / "chunks").mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise ParameterError(f"argument --out: cannot create {out}: {error.strerror or error}") from None
-    if not os.access(out, os.W_OK):
-        raise ParameterError(f"argument --out: cannot write {out}: permission denied")
+    check_output_dir(str(out / "chunks"), "--out")
     if spec_path.exists():
         try:
             recorded = json.loads(spec_path.read_text(encoding="utf-8"))
@@ -252,11 +248,13 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
     return Client(cluster), int(workers)
 
 
-def warm_worker() -> float:
-    """Load what every case needs (numba's compiled kernels, python-control), so that the
-    first chunk of a worker costs what the others cost; returns the seconds it took."""
+def warm_worker(gains: bool = True) -> float:
+    """Load what every case needs (numba's compiled kernels; python-control if ``gains``: the
+    linear law's pole placement), so that the first chunk of a worker costs what the others
+    cost; returns the seconds it took."""
     started = time.perf_counter()
-    import control  # noqa: F401 - the linear law's pole placement
+    if gains:
+        import control  # noqa: F401
 
     from edt_tether.batch import compiled_kernels
 
@@ -264,9 +262,18 @@ def warm_worker() -> float:
     return time.perf_counter() - started
 
 
-def warm_up(client: Any) -> float:
+def needs_gains(spec: CampaignSpec) -> bool:
+    """Whether some case may run a law with a placed gain (linear or hybrid)."""
+    laws = {spec.base.get("controller", "fl")}
+    laws |= {value for key, values in spec.grid if key == "controller" for value in values}
+    laws |= {value for draw in spec.draws if draw.key == "controller" for value in draw.arguments}
+    return bool(laws - {"fl"})
+
+
+def warm_up(client: Any, spec: CampaignSpec | None = None) -> float:
     """:func:`warm_worker` on every worker of the cluster; the longest time (s)."""
-    return max(client.run(warm_worker).values(), default=0.0)
+    gains = spec is None or needs_gains(spec)
+    return max(client.run(warm_worker, gains).values(), default=0.0)
 
 
 def close_client(client: Any) -> None:
