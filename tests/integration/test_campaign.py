@@ -279,3 +279,32 @@ def test_an_unreachable_scheduler_exits_2_naming_it(tmp_path: Path, capsys) -> N
     code = command.main([str(_write(tmp_path, SPEC)), "--out", str(tmp_path / "out"), "--scheduler", address])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith(f"edt campaign: error: argument --scheduler: cannot reach {address}")
+
+
+def test_progress_goes_to_a_terminal_and_not_to_a_log(local_run: Path, tmp_path: Path) -> None:
+    import pty
+
+    spec_path = _write(tmp_path, SPEC)
+    primary, secondary = pty.openpty()
+    try:
+        process = subprocess.Popen([EDT, "campaign", str(spec_path), "--out", str(tmp_path / "tty"),
+                                    "--workers", "1", "--no-plots"], stdout=subprocess.PIPE, stderr=secondary,
+                                   text=True)
+        os.close(secondary)
+        output = b""
+        while True:
+            try:
+                chunk = os.read(primary, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            output += chunk
+        process.wait(timeout=120)
+    finally:
+        os.close(primary)
+    text = output.decode()
+    assert process.returncode == 0
+    assert "24/24 cases" in text and "cases/s" in text and "ETA" in text
+    logged = _campaign(str(spec_path), "--out", str(tmp_path / "log"), "--workers", "1", "--no-plots")
+    assert logged.returncode == 0 and "cases/s" not in logged.stderr and "ETA" not in logged.stderr
