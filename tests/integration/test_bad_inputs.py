@@ -10,22 +10,14 @@ import sys
 from pathlib import Path
 
 import pytest
-from edt_tether.settings import SCENARIO
+from cli_helpers import run_edt
+from edt_tether.settings import SCENARIO, nest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from edt_tether import cli
 
 EDT = str(Path(sys.executable).with_name("edt"))
-
-
-def _run(argv: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = cli.main(argv)
-    except SystemExit as exit_:
-        code = exit_.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 #: (scenario file text, the words of the one-line error)
@@ -52,7 +44,8 @@ BAD_FILES = [
 def test_bad_scenario_file_exits_2_naming_file_and_key(tmp_path: Path, capsys, text: str, words: str) -> None:
     path = tmp_path / "run.yaml"
     path.write_text(text, encoding="utf-8")
-    code, out, err = _run(["simulate", "--scenario", str(path), "--csv", str(tmp_path / "out.csv")], capsys)
+    argv = ["simulate", "--scenario", str(path), "--csv", str(tmp_path / "out.csv")]
+    code, out, err = run_edt(argv, capsys)
     assert code == 2 and out == ""
     lines = err.splitlines()
     assert len(lines) == 1, err
@@ -67,7 +60,7 @@ def test_unreadable_files(tmp_path: Path, capsys) -> None:
     cases = [(tmp_path / "missing.yaml", "No such file or directory"), (tmp_path, "Is a directory"),
              (binary, "not UTF-8 text")]
     for path, words in cases:
-        code, out, err = _run(["simulate", "--scenario", str(path)], capsys)
+        code, out, err = run_edt(["simulate", "--scenario", str(path)], capsys)
         assert (code, out) == (2, "")
         assert err.splitlines() == [f"edt simulate: error: scenario file {path}: {words}"]
 
@@ -76,19 +69,19 @@ def test_flags_override_the_file_and_name_themselves(tmp_path: Path, capsys) -> 
     path = tmp_path / "run.yaml"
     path.write_text("controller: linear\nfrom_res_u_ohm: 50\nto_res_u_ohm: 50\nduration_s: 200\n"
                     "k1_per_s: 0.5\n", encoding="utf-8")
-    code, out, err = _run(["simulate", "--scenario", str(path), "--duration", "100", "--json"], capsys)
+    code, out, err = run_edt(["simulate", "--scenario", str(path), "--duration", "100", "--json"], capsys)
     assert code == 0, err
     assert json.loads(out)["steps"] == 11  # the flag's 100 s, not the file's 200 s
-    code, out, err = _run(["simulate", "--scenario", str(path), "--k1", "2e3"], capsys)
+    code, out, err = run_edt(["simulate", "--scenario", str(path), "--k1", "2e3"], capsys)
     assert (code, out) == (2, "")
     assert err.splitlines() == [
         "edt simulate: error: argument --k1: must be a number in (0, 1000] 1/s, got 2e3"]
 
 
 @pytest.mark.parametrize(("flag", "target"), [("--csv", "dir"), ("--summary", "dir"), ("--csv", "missing")])
-def test_output_paths_are_checked_before_the_run(tmp_path: Path, capsys, flag: str, target: str) -> None:
+def test_output_paths_are_checked_before_therun_edt(tmp_path: Path, capsys, flag: str, target: str) -> None:
     path = tmp_path if target == "dir" else tmp_path / "no" / "such" / "out.csv"
-    code, out, err = _run(["simulate", "--duration", "100", flag, str(path)], capsys)
+    code, out, err = run_edt(["simulate", "--duration", "100", flag, str(path)], capsys)
     assert (code, out) == (2, "")
     reason = "it is a directory" if target == "dir" else f"no directory {path.parent}"
     assert err.splitlines() == [f"edt simulate: error: argument {flag}: cannot write {path}: {reason}"]
@@ -102,7 +95,7 @@ def test_a_write_failing_at_the_end_still_prints_the_summary(tmp_path: Path, cap
 
     monkeypatch.setattr(simulation.SimulationResult, "write_csv", full_disk)
     argv = ["simulate", "--duration", "100", "--json", "--csv", str(tmp_path / "x.csv")]
-    code, out, err = _run(argv, capsys)
+    code, out, err = run_edt(argv, capsys)
     assert code == 1
     assert json.loads(out)["steps"] == 11
     assert err.splitlines() == [f"edt simulate: error: argument --csv: could not write {tmp_path / 'x.csv'}: "
@@ -151,14 +144,7 @@ def scenario_documents(draw) -> dict:
     flat["control_period_s"] = draw(st.sampled_from([10.0, 5.0, 0.0, "10", None]))
     if draw(st.booleans()):
         flat[draw(st.sampled_from(["colour", "tether.colour", "launch_mode"]))] = 1
-    document: dict = {}
-    for key, value in flat.items():
-        *parents, leaf = key.split(".")
-        level = document
-        for parent in parents:
-            level = level.setdefault(parent, {})
-        level[leaf] = value
-    return document
+    return nest(flat)
 
 
 @settings(max_examples=120, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
@@ -184,14 +170,8 @@ def test_fuzzed_errors_are_one_line_naming_a_key(tmp_path: Path, capsys) -> None
         key = generator.choice(_FUZZED)
         value = generator.choice(["x", True, None, [1.0, 2.0, 3.0], {"a": 1}, -1.0e9, math.inf])
         path = tmp_path / f"s{index}.json"
-        *parents, leaf = key.split(".")
-        document = {"duration_s": 20.0}
-        level = document
-        for parent in parents:
-            level = level.setdefault(parent, {})
-        level[leaf] = value
-        path.write_text(json.dumps(document), encoding="utf-8")
-        code, out, err = _run(["simulate", "--scenario", str(path)], capsys)
+        path.write_text(json.dumps(nest({"duration_s": 20.0, key: value})), encoding="utf-8")
+        code, out, err = run_edt(["simulate", "--scenario", str(path)], capsys)
         if code != 2:
             continue
         refused += 1

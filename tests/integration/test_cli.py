@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import run_edt
 from maneuver_cases import RES_I_OHM
-
-from edt_tether import cli
 
 #: The console script installed next to the interpreter running the tests (the venv's).
 EDT = str(Path(sys.executable).with_name("edt"))
@@ -163,15 +162,6 @@ def test_bad_arguments_exit_2_with_one_line_subprocess(args: list[str], flag: st
     assert flag in lines[0] and "error" in lines[0]
 
 
-def _run_in_process(argv: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = cli.main(argv)
-    except SystemExit as exit_:
-        code = exit_.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.mark.parametrize(("args", "flag", "words"), [
     (["equilibria", "--res-u", "-1"], "--res-u", "must be a number in [0, 100000] ohm, got -1"),
     (["equilibria", "--res-u", "nan"], "--res-u", "got nan"),
@@ -207,7 +197,7 @@ def _run_in_process(argv: list[str], capsys) -> tuple[int, str, str]:
     (["teleport"], "teleport", "invalid choice"),
 ])
 def test_bad_arguments_exit_2_naming_the_argument(args: list[str], flag: str, words: str, capsys) -> None:
-    code, out, err = _run_in_process(args, capsys)
+    code, out, err = run_edt(args, capsys)
     assert code == 2
     assert out == ""
     lines = err.splitlines()
@@ -228,7 +218,7 @@ def test_target_without_equilibrium_names_the_target_flag(monkeypatch, capsys) -
         return real(res_u_ohm, quadrant, params)
 
     monkeypatch.setattr(scenario_module, "equilibrium_in_quadrant", only_the_start)
-    code, out, err = _run_in_process(["simulate", "--to-res-u", "77", "--json"], capsys)
+    code, out, err = run_edt(["simulate", "--to-res-u", "77", "--json"], capsys)
     assert code == 2 and out == ""
     assert err.splitlines() == [
         "edt simulate: error: argument --to-res-u: "
@@ -239,13 +229,13 @@ def test_poles_in_scientific_notation_are_numbers_not_options(capsys) -> None:
     """The paper's poles typed as printed: the same run as the default poles."""
     base = ["simulate", "--controller", "linear", "--from-res-u", "50", "--to-res-u", "50",
             "--initial-offset", "5", "-3", "--duration", "500", "--json"]
-    code, out, err = _run_in_process(base + ["--poles", "-2.5e-3", "-2e-3", "-1.5e-3", "-1e-3"], capsys)
+    code, out, err = run_edt(base + ["--poles", "-2.5e-3", "-2e-3", "-1.5e-3", "-1e-3"], capsys)
     assert code == 0, err
     explicit = json.loads(out)
-    code, out, err = _run_in_process(base, capsys)
+    code, out, err = run_edt(base, capsys)
     assert code == 0, err
     default = json.loads(out)
     assert explicit["final_state"] == default["final_state"]
-    code, out, err = _run_in_process(base + ["--poles", "-5e-3", "-4e-3", "-3e-3", "-2e-3"], capsys)
+    code, out, err = run_edt(base + ["--poles", "-5e-3", "-4e-3", "-3e-3", "-2e-3"], capsys)
     assert code == 0, err
     assert json.loads(out)["final_state"] != default["final_state"]

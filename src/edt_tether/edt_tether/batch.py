@@ -21,7 +21,6 @@ import math
 import time
 import types
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -135,53 +134,39 @@ def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True)
-class Outcome:
-    """A case's outcome row, read."""
-
-    totals: kernels.RunTotals
-    failure: Failure
-    failure_time_s: float
-    status: int
-    failure_x_m: float
-    failure_y_m: float
-    failure_detail: float
-    infeasible_count: int
-    range_limited_count: int
-    rate_limited_count: int
-    switch_time_s: float
-
-    @classmethod
-    def from_row(cls, row: np.ndarray) -> Outcome:
-        counts = (0, 4, 5, 7)
-        totals = kernels.RunTotals(*(int(row[k]) if k in counts else float(row[k]) for k in range(15)))
-        return cls(totals, Failure(int(row[15])), float(row[16]), int(row[17]), float(row[18]),
-                   float(row[19]), float(row[20]), int(row[21]), int(row[22]), int(row[23]), float(row[24]))
+def outcome(row: np.ndarray) -> kernels.CaseOutcome:
+    """A case's outcome row (:func:`edt_tether.model.kernels.run_table`) as its NamedTuple."""
+    counts = (0, 4, 5, 7)
+    totals = kernels.RunTotals(*(int(row[k]) if k in counts else float(row[k]) for k in range(15)))
+    return kernels.CaseOutcome(totals, int(row[15]), float(row[16]), int(row[17]), float(row[18]),
+                               float(row[19]), float(row[20]), int(row[21]), int(row[22]), int(row[23]),
+                               float(row[24]))
 
 
-def failure_sentence(case: PreparedCase, outcome: Outcome) -> str | None:
+def failure_sentence(case: PreparedCase, ended: kernels.CaseOutcome) -> str | None:
     """The ``failure`` sentence ``simulate()`` gives the same event (:mod:`edt_tether.loop`)."""
-    if outcome.failure == Failure.NONE:
+    failure = Failure(ended.failure)
+    if failure == Failure.NONE:
         return None
-    if outcome.failure == Failure.DIVERGED:
-        return diverged_sentence(case.plan.divergence_limit_m, outcome.failure_time_s)
-    error = model_error(case.scenario.tether, outcome.status, outcome.failure_x_m, outcome.failure_y_m,
-                        outcome.failure_detail, outcome.failure_detail)
-    if outcome.failure == Failure.CONTROLLER:
-        return controller_failure(outcome.failure_time_s, error)
-    return plant_failure(outcome.failure_time_s, error)
+    if failure == Failure.DIVERGED:
+        return diverged_sentence(case.plan.divergence_limit_m, ended.failure_time_s)
+    error = model_error(case.scenario.tether, ended.status, ended.failure_x_m, ended.failure_y_m,
+                        ended.failure_detail, ended.failure_detail)
+    if failure == Failure.CONTROLLER:
+        return controller_failure(ended.failure_time_s, error)
+    return plant_failure(ended.failure_time_s, error)
 
 
 def summary(case: PreparedCase, row: np.ndarray, wall_time_s: float = math.nan) -> dict[str, Any]:
     """The keys of ``edt simulate --json`` for a case's outcome row."""
-    outcome = Outcome.from_row(row)
+    ended = outcome(row)
     scenario = case.scenario
-    switch = outcome.switch_time_s
+    switch = ended.switch_time_s
     return summary_from_totals(
-        outcome.totals, failure=failure_sentence(case, outcome), controller=scenario.controller,
+        ended.totals, failure=failure_sentence(case, ended), controller=scenario.controller,
         target_x_m=case.target.x_m, target_y_m=case.target.y_m,
         x_tolerance_m=scenario.convergence_x_tolerance_m, y_bound_m=scenario.convergence_y_bound_m,
-        infeasible_command_count=outcome.infeasible_count,
+        infeasible_command_count=ended.infeasible_count,
         hybrid_switch_time_s=None if math.isnan(switch) else switch, wall_time_s=wall_time_s)
 
 

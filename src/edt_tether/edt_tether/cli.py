@@ -206,22 +206,9 @@ def load_scenario_file(path: str) -> dict[str, Any]:
     ParameterError
         Naming the file, if it cannot be read, is not UTF-8, not YAML/JSON or not a mapping.
     """
-    import yaml
+    from edt_tether.settings import read_document
 
-    from edt_tether.settings import load_yaml
-
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ParameterError(f"scenario file {path}: not UTF-8 text") from None
-    except OSError as error:
-        raise ParameterError(f"scenario file {path}: {error.strerror or error}") from None
-    try:
-        document = load_yaml(text)
-    except yaml.YAMLError as error:
-        where = getattr(error, "problem_mark", None)
-        line = f" (line {where.line + 1})" if where is not None else ""
-        raise ParameterError(f"scenario file {path}: not YAML or JSON{line}") from None
+    document = read_document(path, "scenario file")
     if document is None:
         return {}
     if not isinstance(document, dict):

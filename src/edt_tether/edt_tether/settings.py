@@ -186,6 +186,31 @@ def load_yaml(text: str) -> Any:
     return yaml.load(text, Loader=strict_loader())
 
 
+def read_document(path: str, what: str) -> Any:
+    """The YAML or JSON document of a file (:func:`load_yaml`); ``what`` names it in errors.
+
+    Raises
+    ------
+    ParameterError
+        ``"<what> <path>: <reason>"``: unreadable, not UTF-8, not YAML or JSON (with the line).
+    """
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+    except UnicodeDecodeError:
+        raise ParameterError(f"{what} {path}: not UTF-8 text") from None
+    except OSError as error:
+        raise ParameterError(f"{what} {path}: {error.strerror or error}") from None
+    try:
+        return load_yaml(text)
+    except yaml.YAMLError as error:
+        where = getattr(error, "problem_mark", None)
+        line = f" (line {where.line + 1})" if where is not None else ""
+        raise ParameterError(f"{what} {path}: not YAML or JSON{line}") from None
+
+
 def _tether(key: str, description: str, unit: str, low: float, high: float, low_open: bool = False,
             **extra: Any) -> Setting:
     return Setting(f"tether.{key}", float, description, unit, low, high, low_open, **extra)

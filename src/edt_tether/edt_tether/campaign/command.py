@@ -51,21 +51,10 @@ def _workers(text: str) -> int:
 
 def load_spec(path: str):
     """The checked :class:`~edt_tether.campaign.spec.CampaignSpec` of a SPEC file."""
-    import yaml
-
     from edt_tether.campaign.spec import parse_spec
-    from edt_tether.settings import load_yaml
+    from edt_tether.settings import read_document
 
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ParameterError(f"SPEC {path}: not UTF-8 text") from None
-    except OSError as error:
-        raise ParameterError(f"SPEC {path}: {error.strerror or error}") from None
-    try:
-        document = load_yaml(text)
-    except yaml.YAMLError:
-        raise ParameterError(f"SPEC {path}: not YAML or JSON") from None
+    document = read_document(path, "SPEC")
     try:
         return parse_spec(document)
     except ParameterError as error:
