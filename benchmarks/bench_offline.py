@@ -2,7 +2,7 @@
 
 Scenario: the paper's Fig. 8 (feedback linearization, Res_u 10 -> 50 ohm, quadrant 3,
 30,000 s maneuver + 30,000 s settle, 10 s control period).
-- fast: the project's simulator (fixed-step RK4 with 5 s substeps, Newton arc solve);
+- fast: the project's simulator (fixed-step RK4 with 5 s substeps, Halley arc solve: model/kernels.py);
 - reference: the same closed loop with scipy ``solve_ivp`` DOP853 at rtol 1e-9 over each
   control period and a brentq arc solve in the right-hand side.
 Targets (issue 2): fast <= 1 s, >= 20x faster than the reference, final states within 1 cm.
@@ -35,7 +35,7 @@ def main() -> int:
     gap_m = math.hypot(final_fast[0] - final_ref[0], final_fast[2] - final_ref[2])
     ratio = reference.wall_time_s / fast.wall_time_s
     print(f"Fig. 8 offline, {len(fast.time_s)} control steps, {scenario.duration_s:.0f} s simulated")
-    print(f"  fast (RK4 + Newton arc):         {fast.wall_time_s:8.3f} s  (best of {args.repeats})")
+    print(f"  fast (RK4 + Halley arc):         {fast.wall_time_s:8.3f} s  (best of {args.repeats})")
     print(f"  reference (DOP853 + brentq):     {reference.wall_time_s:8.3f} s")
     print(f"  speed-up:                        {ratio:8.1f} x")
     print(f"  final position difference:       {gap_m:.3e} m")
