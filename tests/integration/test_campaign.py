@@ -144,7 +144,31 @@ def test_results_do_not_depend_on_workers_chunks_or_order_and_a_lost_chunk_is_re
     assert _rows(out) == _rows(local_run)
 
 
-def test_a_killed_campaign_keeps_its_finished_chunks(tmp_path: Path) -> None:
+def _on_a_terminal(argv: list[str], timeout: float = 240.0) -> tuple[int, str]:
+    """(exit status, what it wrote to the terminal) of ``edt ARGV`` with stderr on a pty."""
+    import pty
+
+    primary, secondary = pty.openpty()
+    try:
+        process = subprocess.Popen([EDT, *argv], stdout=subprocess.DEVNULL, stderr=secondary)
+        os.close(secondary)
+        output = b""
+        while True:
+            try:
+                chunk = os.read(primary, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            output += chunk
+        process.wait(timeout=timeout)
+    finally:
+        os.close(primary)
+    return process.returncode, output.decode(errors="replace")
+
+
+def test_a_killed_campaign_keeps_its_finished_chunks_and_progress_shows_on_a_terminal(
+        tmp_path: Path) -> None:
     spec = dict(SPEC, base=dict(SPEC["base"], duration_s=20000.0), samples=dict(SPEC["samples"], count=100),
                 chunk_size=4)  # 600 cases, 150 chunks
     spec_path = _write(tmp_path, spec)
@@ -158,15 +182,18 @@ def test_a_killed_campaign_keeps_its_finished_chunks(tmp_path: Path) -> None:
             assert process.poll() is None and time.monotonic() < deadline, process.communicate()
             time.sleep(0.02)
         os.killpg(process.pid, signal.SIGKILL)
-        process.wait(timeout=30)
+        _, log = process.communicate(timeout=30)
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
+    assert "cases/s" not in log and "ETA" not in log  # stderr was no terminal: no progress line
     kept = len(list((out / "chunks").glob("*.parquet")))
     assert 3 <= kept < 150 and not (out / "results.parquet").exists()
-    again = _campaign(str(spec_path), "--out", str(out), "--workers", "1", "--no-plots", "--json")
-    assert again.returncode == 0, again.stderr
-    summary = json.loads(again.stdout)
+    code, terminal = _on_a_terminal(["campaign", str(spec_path), "--out", str(out), "--workers", "1",
+                                     "--no-plots"])
+    assert code == 0, terminal
+    assert "600/600 cases" in terminal and "cases/s" in terminal and "ETA" in terminal
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert (summary["cases"], summary["cases_resumed"]) == (600, 4 * kept)
 
 
@@ -279,32 +306,3 @@ def test_an_unreachable_scheduler_exits_2_naming_it(tmp_path: Path, capsys) -> N
     code = command.main([str(_write(tmp_path, SPEC)), "--out", str(tmp_path / "out"), "--scheduler", address])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith(f"edt campaign: error: argument --scheduler: cannot reach {address}")
-
-
-def test_progress_goes_to_a_terminal_and_not_to_a_log(local_run: Path, tmp_path: Path) -> None:
-    import pty
-
-    spec_path = _write(tmp_path, SPEC)
-    primary, secondary = pty.openpty()
-    try:
-        process = subprocess.Popen([EDT, "campaign", str(spec_path), "--out", str(tmp_path / "tty"),
-                                    "--workers", "1", "--no-plots"], stdout=subprocess.PIPE, stderr=secondary,
-                                   text=True)
-        os.close(secondary)
-        output = b""
-        while True:
-            try:
-                chunk = os.read(primary, 4096)
-            except OSError:  # the child closed the terminal
-                break
-            if not chunk:
-                break
-            output += chunk
-        process.wait(timeout=120)
-    finally:
-        os.close(primary)
-    text = output.decode()
-    assert process.returncode == 0
-    assert "24/24 cases" in text and "cases/s" in text and "ETA" in text
-    logged = _campaign(str(spec_path), "--out", str(tmp_path / "log"), "--workers", "1", "--no-plots")
-    assert logged.returncode == 0 and "cases/s" not in logged.stderr and "ETA" not in logged.stderr
