@@ -7,23 +7,44 @@
   <maintainer email="edt@example.com">EDT flight software</maintainer>
   <license>Apache-2.0</license>
 
-  <depend>rclpy</depend>
-  <depend>std_msgs</depend>
-  <depend>rosgraph_msgs</depend>
-  <depend>diagnostic_msgs</depend>
-  <depend>edt_interfaces</depend>
-  <depend>builtin_interfaces</depend>
+  <!-- Every key below is checked against the imports of the package by
+       tests/unit/test_package_manifest.py; keys ending in -pip are defined in rosdep.yaml. -->
+
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+
+  <!-- ROS 2 client library and interfaces -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>edt_interfaces</exec_depend>
 
   <!-- launch/edt_system.launch.py (ros2 launch); the pip install has no launch and uses edt launch -->
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 
+  <!-- Numerics, plots, parameter files: rosdistro system keys -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
+  <!-- No system key for Ubuntu 24.04 in rosdistro: pip keys of rosdep.yaml -->
+  <exec_depend>python3-control-pip</exec_depend>
+  <exec_depend>python3-numba-pip</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+
+  <!-- colcon test runs the repository's unit tests (setup.cfg) -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
