@@ -25,7 +25,8 @@ INTERFACE_FILES := $(wildcard msg_defs/edt_interfaces/package.xml \
 # The Python code is installed in editable mode: only packaging and installed data need a reinstall.
 EDT_FILES := $(wildcard src/edt_tether/setup.py src/edt_tether/setup.cfg \
 	src/edt_tether/package.xml src/edt_tether/edt_tether/config/*.yaml \
-	launch_scripts/*.py launch_scripts/*.yaml)
+	launch_scripts/*.py launch_scripts/*.yaml src/edt_tether/launch/*.py src/edt_tether/scenarios/*.yaml \
+	src/edt_tether/rviz/*.rviz src/edt_tether/foxglove/*.json)
 
 # pip rebuilds a local package on every install, so each part of the venv has its own stamp and
 # .venv/.installed says that all of requirements.txt is in.

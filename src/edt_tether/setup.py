@@ -33,9 +33,13 @@ data_files = [
 config_files = sorted(glob(package_name + "/config/*.yaml") + glob("config/*.yaml"))
 if config_files:
     data_files.append(("share/" + package_name + "/config", config_files))
-launch_files = sorted(glob("../../launch_scripts/*.py") + glob("../../launch_scripts/*.yaml"))
-if launch_files:
-    data_files.append(("share/" + package_name + "/launch", launch_files))
+# Launch files, shipped scenarios and viewer layouts live in this directory, so that a build of
+# the package alone (a release) installs them; the repository's launch_scripts/ links to them.
+for share_dir, pattern in (("launch", "launch/*.launch.py"), ("scenarios", "scenarios/*.yaml"),
+                           ("rviz", "rviz/*.rviz"), ("foxglove", "foxglove/*.json")):
+    files = sorted(glob(pattern))
+    if files:
+        data_files.append(("share/" + package_name + "/" + share_dir, files))
 
 setup(
     distclass=_EditableDataDistribution,
@@ -45,6 +49,8 @@ setup(
     package_data={package_name: ["config/*.yaml"]},
     data_files=data_files,
     install_requires=["setuptools"],
+    # colcon test runs pytest only for a package with a pytest test dependency; what it runs: setup.cfg
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="EDT flight software",
     maintainer_email="edt@example.com",

@@ -10,11 +10,17 @@ layout ``install/<package>/``).
 The node is then started the way ``ros2 run edt_tether actuator_node`` starts it: the shell
 environment of ``install/setup.sh``, the package prefix found first in AMENT_PREFIX_PATH, the
 executable ``<prefix>/lib/edt_tether/actuator_node``, ROS arguments after it. Domain 70.
+
+Two more builds, of edt_tether only (2-8 s each): a copy of ``src/edt_tether`` alone, as a
+release builds it, must install its launch files, scenarios and viewer layouts; and ``colcon
+test`` must run the unit tests (setup.cfg's testpaths) and ``colcon test-result`` count them.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -48,18 +54,41 @@ def underlay_env(base: dict[str, str]) -> dict[str, str]:
 def workspace(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """``colcon build`` of src/ and msg_defs/ into a temporary build, install and log base."""
     out = tmp_path_factory.mktemp("colcon")
-    command = [str(VENV / "bin" / "colcon"), "--log-base", str(out / "log"), "build",
-               "--base-paths", str(REPO / "src"), str(REPO / "msg_defs"),
-               "--build-base", str(out / "build"), "--install-base", str(out / "install"),
-               "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"]
-    started = time.monotonic()
-    result = subprocess.run(command, cwd=out, env=underlay_env(dict(os.environ)), capture_output=True,
-                            text=True, timeout=BUILD_TIMEOUT_S)
-    print(f"colcon build: {time.monotonic() - started:.1f} s")
-    assert result.returncode == 0, f"colcon build failed:\n{result.stdout[-6000:]}\n{result.stderr[-3000:]}"
+    result = colcon(["--log-base", str(out / "log"), "build",
+                     "--base-paths", str(REPO / "src"), str(REPO / "msg_defs"),
+                     "--build-base", str(out / "build"), "--install-base", str(out / "install"),
+                     "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"],
+                    out, underlay_env(dict(os.environ)))
     for package in ("edt_interfaces", "edt_tether"):
         assert f"Finished <<< {package}" in result.stdout, result.stdout[-2000:]
     return out / "install"
+
+
+#: share/edt_tether/<dir> -> the files of src/edt_tether/<dir> installed there.
+SHARED = {"launch": "*.launch.py", "scenarios": "*.yaml", "rviz": "*.rviz", "foxglove": "*.json"}
+
+
+def assert_shared_files(share: Path, package_source: Path) -> None:
+    """The launch files, scenarios and viewer layouts of the package source are installed under share."""
+    for directory, pattern in SHARED.items():
+        sources = sorted(package_source.glob(f"{directory}/{pattern}"))
+        assert sources, f"no {pattern} in {package_source / directory}"
+        assert sorted(p.name for p in (share / directory).iterdir()) == [p.name for p in sources]
+        for source in sources:
+            assert (share / directory / source.name).read_bytes() == source.read_bytes(), source.name
+    names = {p.name for p in (share / "scenarios").iterdir()}
+    assert {"fig8.yaml", "fig8_controller_restart.yaml"} <= names
+    assert (share / "launch" / "edt_system.launch.py").is_file()
+
+
+def colcon(args: list[str], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess:
+    """``colcon ARGS`` of the venv with ``env``; fails the test on a non-zero exit."""
+    started = time.monotonic()
+    result = subprocess.run([str(VENV / "bin" / "colcon"), *args], cwd=cwd, env=env, capture_output=True,
+                            text=True, timeout=BUILD_TIMEOUT_S)
+    print(f"colcon {args[2] if args[0] == '--log-base' else args[0]}: {time.monotonic() - started:.1f} s")
+    assert result.returncode == 0, f"colcon {args} failed:\n{result.stdout[-6000:]}\n{result.stderr[-3000:]}"
+    return result
 
 
 def sourced_env(install: Path, base: dict[str, str]) -> dict[str, str]:
@@ -95,12 +124,7 @@ def test_install_tree_layout(workspace: Path) -> None:
         "actuator.yaml", "controller.yaml", "inject.yaml", "plant.yaml"]
     for path in (tether / "share" / "edt_tether" / "config").iterdir():
         assert path.read_bytes() == (source_config / path.name).read_bytes()
-    launch_dir = tether / "share" / "edt_tether" / "launch"
-    scenarios = sorted(p.name for p in (REPO / "launch_scripts").glob("*.yaml"))
-    assert "fig8.yaml" in scenarios and "fig8_controller_restart.yaml" in scenarios
-    assert sorted(p.name for p in launch_dir.iterdir()) == ["edt_system.launch.py", *scenarios]
-    for path in launch_dir.iterdir():
-        assert path.read_bytes() == (REPO / "launch_scripts" / path.name).read_bytes()
+    assert_shared_files(tether / "share" / "edt_tether", REPO / "src" / "edt_tether")
     site = tether / "lib" / PYTHON_DIR / "site-packages" / "edt_tether"
     for module in ("cli.py", "nodes/actuator_node.py", "tools/record.py", "config/actuator.yaml"):
         assert (site / module).is_file(), module
@@ -162,3 +186,42 @@ def test_node_runs_from_the_install_tree_as_ros2_run_starts_it(workspace: Path, 
 
     os.killpg(node.popen.pid, signal.SIGINT)
     assert node.popen.wait(30.0) == 0
+
+
+def test_the_package_alone_installs_its_launch_files_scenarios_and_layouts(tmp_path: Path) -> None:
+    """A release builds the package directory alone: nothing it installs may come from outside it."""
+    source = tmp_path / "ws" / "src" / "edt_tether"
+    shutil.copytree(REPO / "src" / "edt_tether", source, symlinks=True,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    links = [p for p in source.rglob("*") if p.is_symlink()]
+    assert not links, f"the package must not link outside itself: {links}"
+    colcon(["--log-base", str(tmp_path / "log"), "build", "--base-paths", str(source.parent),
+            "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+           tmp_path, underlay_env(dict(os.environ)))
+    share = tmp_path / "install" / "edt_tether" / "share" / "edt_tether"
+    assert_shared_files(share, source)
+    assert (share / "package.xml").read_bytes() == (REPO / "src" / "edt_tether" / "package.xml").read_bytes()
+
+
+def test_colcon_test_runs_and_reports_the_unit_tests(tmp_path: Path) -> None:
+    """``colcon test`` of edt_tether runs tests/unit (setup.cfg) and ``colcon test-result`` counts them."""
+    env = underlay_env(dict(os.environ))
+    env["ROS_LOG_DIR"] = str(tmp_path / "ros_log")
+    bases = ["--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")]
+    colcon(["--log-base", str(tmp_path / "log"), "build", "--base-paths", str(REPO / "src"), *bases],
+           tmp_path, env)
+    colcon(["--log-base", str(tmp_path / "log"), "test", "--base-paths", str(REPO / "src"), *bases,
+            "--test-result-base", str(tmp_path / "results")], tmp_path, env)
+    report = colcon(["--log-base", str(tmp_path / "log"), "test-result", "--test-result-base",
+                     str(tmp_path / "results"), "--all"], tmp_path, env).stdout
+    collected = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
+                                str(REPO / "tests" / "unit")], capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "AMENT_PREFIX_PATH": str(VENV)})
+    expected = int(re.search(r"^(\d+) tests? collected", collected.stdout, re.MULTILINE).group(1))
+    assert expected > 500, collected.stdout[-500:]
+    summary = re.search(r"^Summary: (\d+) tests, (\d+) errors, (\d+) failures, (\d+) skipped$", report,
+                        re.MULTILINE)
+    assert summary is not None, report
+    assert [int(n) for n in summary.groups()] == [expected, 0, 0, 0], report
+    junit = (tmp_path / "results" / "edt_tether" / "pytest.xml").read_text(encoding="utf-8")
+    assert f'tests="{expected}"' in junit
