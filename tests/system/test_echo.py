@@ -2,15 +2,21 @@
 
 - A TetherState published once (reliable, transient-local, as the plant does): ``--once``
   prints exactly the expected ``field: value`` lines, nested header indented, then ``---``;
-  ``--csv --count 2`` prints the flattened header and the two rows.
+  ``--csv --count 2`` prints the two rows (``--csv-header``: the flattened names first);
+  ``--field`` prints one field, a value or a sub-message; a TYPE given on the command line is
+  used, one that differs from the publishers' refused; ``--qos-reliability reliable`` against
+  a best-effort publisher matches nothing and says so on stderr.
 - A DiagnosticArray published best-effort and volatile: echo must pick a best-effort reader to
   match at all, and prints the nested sequences like ``ros2 topic echo``.
 - ``edt topics -v``: each topic's type and counts, and the endpoints' node and QoS.
 - A topic that never appears, and one whose publisher never writes: exit status 4 and one
   line naming the topic.
 
-The expected texts are written out by hand here: they are what ``ros2 topic echo`` prints for
-these messages (PyYAML's rendering), except ``level: 2`` where ros2 prints the byte ``"\\x02"``.
+The expected texts are written out by hand here from ros2cli's documented formats
+(``ros2 topic echo``: rosidl_runtime_py's message_to_yaml, blocks ending in ``---``;
+message_to_csv, comma-joined ``str`` of each leaf in .msg order, no header, an empty sequence
+as one empty value; ``--field``: a non-message value printed, then ``---``), except ``level: 2``
+where ros2 prints the byte ``"\\x02"`` (and ``b'\\x02'`` in CSV).
 """
 
 from __future__ import annotations
@@ -25,8 +31,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from edt_interfaces.msg import ActuatorState, TetherState
 from edt_tether.cli import main as edt_main
 from edt_tether.nodes.common import ACTUATOR_STATE_TOPIC, LOOP_QOS, TETHER_STATE_TOPIC
-from edt_tether.tools.echo import CsvPrinter, flatten, message_fields, message_yaml
-from edt_tether.tools.graph import Endpoint, matching_qos
+from edt_tether.tools.echo import CsvPrinter, csv_line, field_path, flatten, message_fields, message_yaml
+from edt_tether.tools.graph import Endpoint, GraphError, matching_qos
 from geometry_msgs.msg import PoseWithCovariance
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from system_harness import START_TIMEOUT_S, NodeProcess, RosTestBed
@@ -125,13 +131,32 @@ def test_echo_prints_fields_and_csv_and_topics_lists_types_and_counts(ros) -> No
     once = _edt(ros, "echo_once", "echo", TETHER_STATE_TOPIC, "--once", "--timeout", str(START_TIMEOUT_S))
     rows = _edt(ros, "echo_csv", "echo", "edt/tether_state", "--csv", "--count", "2",
                 "--timeout", str(START_TIMEOUT_S))
+    named = _edt(ros, "echo_csv_header", "echo", "edt/tether_state", "edt_interfaces/TetherState", "--csv",
+                 "--csv-header", "--count", "2", "--timeout", str(START_TIMEOUT_S))
+    value = _edt(ros, "echo_field", "echo", TETHER_STATE_TOPIC, "--field", "x_m", "--count", "2",
+                 "--timeout", str(START_TIMEOUT_S))
+    stamp = _edt(ros, "echo_stamp", "echo", TETHER_STATE_TOPIC, "--field", "header.stamp", "--once",
+                 "--timeout", str(START_TIMEOUT_S))
+    wrong = _edt(ros, "echo_wrong_type", "echo", TETHER_STATE_TOPIC, "edt_interfaces/msg/ActuatorState",
+                 "--once", "--timeout", str(START_TIMEOUT_S))
 
     code, out, err = _finish(once)
     assert (code, err) == (0, "")
     assert out == FIRST_STATE_YAML
     code, out, err = _finish(rows)
     assert (code, err) == (0, "")
+    assert out.splitlines() == list(CSV_ROWS)
+    code, out, err = _finish(named)
+    assert (code, err) == (0, "")
     assert out.splitlines() == [CSV_HEADER, *CSV_ROWS]
+    code, out, err = _finish(value)
+    assert (code, err, out) == (0, "", "-1234.5\n---\n-1234.0\n---\n")
+    code, out, err = _finish(stamp)
+    assert (code, err, out) == (0, "", "sec: 30\nnanosec: 0\n---\n")
+    code, out, err = _finish(wrong)
+    assert (code, out) == (1, "")
+    assert err == ("edt echo: error: topic /edt/tether_state is published as edt_interfaces/msg/TetherState, "
+                   "not edt_interfaces/msg/ActuatorState\n")
     # After the echoes have left the graph; discovery took up to ~2 s on a loaded 2-core machine.
     code, out, err = _finish(_edt(ros, "topics", "topics", "-v", "--wait", "5"))
     assert code == 0, err
@@ -165,6 +190,11 @@ def test_echo_matches_a_best_effort_publisher_and_prints_nested_sequences(ros) -
                 "--timeout", str(START_TIMEOUT_S))
     silent = _edt(ros, "echo_silent", "echo", "/edt_test/silent", "--count", "3", "--timeout", "6")
     missing = _edt(ros, "echo_missing", "echo", "/edt_test/nobody", "--timeout", "2")
+    forced = _edt(ros, "echo_forced_reliable", "echo", "/edt_test/diagnostics", "--qos-reliability",
+                  "reliable", "--once", "--timeout", "6")
+    typed = _edt(ros, "echo_typed_best_effort", "echo", "/edt_test/diagnostics",
+                 "diagnostic_msgs/msg/DiagnosticArray", "--qos-reliability", "best_effort", "--csv", "--once",
+                 "--timeout", str(START_TIMEOUT_S))
 
     code, out, err = _finish(echo)
     assert (code, err) == (0, "")
@@ -176,6 +206,21 @@ def test_echo_matches_a_best_effort_publisher_and_prints_nested_sequences(ros) -
     assert (code, out) == (4, "")
     assert err == (f"edt echo: error: topic /edt_test/nobody did not appear on the ROS graph within 2 s "
                    f"(ROS_DOMAIN_ID={ros.domain_id})\n")
+    # A reliable reader does not match a best-effort writer: nothing arrives, and echo says why.
+    code, out, err = _finish(forced)
+    assert (code, out) == (4, "")
+    assert err.splitlines() == [
+        "edt echo: warning: a publisher of /edt_test/diagnostics offers a QoS this reader cannot match "
+        "(policy RELIABILITY); no message of it will arrive",
+        "edt echo: error: received 0 of 1 message(s) on /edt_test/diagnostics within 6 s"]
+    code, out, err = _finish(typed)
+    assert (code, err) == (0, "")
+    assert out == DIAGNOSTICS_CSV + "\n"
+
+
+#: ros2cli's message_to_csv of the DiagnosticArray above, by its rules (byte level as an integer here).
+DIAGNOSTICS_CSV = ("7,250,,2,actuator_node,rejected_commands: res_u_ohm = nan is not finite,edt,"
+                   "rejected_commands,1,step,,0,other,ok,,")
 
 
 def _usage_error(capsys, *args: str) -> str:
@@ -200,20 +245,46 @@ def test_echo_arguments_are_checked_before_any_ros_call(capsys) -> None:
 
 def test_csv_prints_a_new_header_when_a_sequence_changes_length() -> None:
     out = io.StringIO()
-    printer = CsvPrinter(out)
+    printer = CsvPrinter(out, header=True)
     one = DiagnosticArray(status=[DiagnosticStatus(level=DiagnosticStatus.WARN, name="a", message="x, y")])
     two = DiagnosticArray(status=[DiagnosticStatus(name="a"), DiagnosticStatus(name="b")])
-    for msg in (one, one, two):
+    for msg in (one, one, two, DiagnosticArray()):
         printer.write(msg)
-    status = ("level", "name", "message", "hardware_id")
+    status = ("level", "name", "message", "hardware_id", "values")
     assert out.getvalue().splitlines() == [
         "header.stamp.sec,header.stamp.nanosec,header.frame_id," + ",".join(f"status[0].{k}" for k in status),
-        '0,0,,1,a,"x, y",',
-        '0,0,,1,a,"x, y",',
+        "0,0,,1,a,x, y,,",
+        "0,0,,1,a,x, y,,",
         "header.stamp.sec,header.stamp.nanosec,header.frame_id,"
         + ",".join(f"status[{i}].{k}" for i in (0, 1) for k in status),
-        "0,0,,0,a,,,0,b,,",
+        "0,0,,0,a,,,,0,b,,,",
+        "header.stamp.sec,header.stamp.nanosec,header.frame_id,status",
+        "0,0,,",
     ]
+
+
+def test_csv_line_is_ros2clis_message_to_csv() -> None:
+    # message_to_csv: str() of each leaf, joined by ','; a nested message's fields in place; an
+    # empty sequence as ''; bool as True/False; no quoting of strings.
+    pose = PoseWithCovariance()
+    pose.pose.position.x, pose.pose.orientation.w = -0.5, 1.0
+    assert csv_line(pose) == "-0.5,0.0,0.0,0.0,0.0,0.0,1.0," + ",".join(["0.0"] * 36)
+    from std_msgs.msg import Bool, Float64MultiArray, MultiArrayDimension
+    assert csv_line(Bool(data=True)) == "True"
+    array = Float64MultiArray(data=[1.25, -3e-07])
+    array.layout.dim = [MultiArrayDimension(label="t", size=2, stride=2)]
+    assert csv_line(array) == "t,2,2,0,1.25,-3e-07"
+    assert csv_line(Float64MultiArray()) == ",0,"
+
+
+def test_field_is_checked_against_the_type() -> None:
+    assert field_path(TetherState, "header.stamp.sec") == ["header", "stamp", "sec"]
+    with pytest.raises(GraphError, match=r"^argument --field: header has no field 'stamps' \(fields: stamp, "
+                       r"frame_id\)$") as error:
+        field_path(TetherState, "header.stamps")
+    assert error.value.exit_code == 2
+    with pytest.raises(GraphError, match=r"x_m has no field 'y' \(fields: none: it is not a message\)"):
+        field_path(TetherState, "x_m.y")
 
 
 def test_fixed_arrays_print_as_yaml_lists_and_csv_columns() -> None:

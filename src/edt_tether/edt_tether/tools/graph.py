@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -78,6 +79,24 @@ def full_topic_name(topic: str) -> str:
         reason = str(error).splitlines()[0].removeprefix("Invalid topic name: ").rstrip(":")
         raise GraphError(f"topic {topic!r} is not a valid ROS topic name: {reason}", EXIT_USAGE) from None
     return name
+
+
+_NAME = r"[A-Za-z][A-Za-z0-9_]*"
+_TYPE_NAME = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
+
+
+def split_type_name(type_name: str) -> tuple[str, str, str]:
+    """``(package, namespace, type)`` of ``pkg/msg/Type`` or ``pkg/Type`` (namespace ``msg``)."""
+    match = _TYPE_NAME.match(type_name)
+    if match is None:
+        raise GraphError(f"type name {type_name!r} is not of the form pkg/msg/Type or pkg/Type", EXIT_USAGE)
+    package, namespace, name = match.groups()
+    return package, namespace or "msg", name
+
+
+def normalized_type_name(type_name: str) -> str:
+    """``pkg/Type`` or ``pkg/msg/Type`` as ``pkg/msg/Type`` (the form the graph reports)."""
+    return "/".join(split_type_name(type_name))
 
 
 def message_class(type_name: str) -> type:
@@ -186,10 +205,31 @@ def matching_qos(publishers: Sequence[Endpoint], depth: int) -> Any:
 
     Reliable only if all publishers are reliable (a reliable reader does not match a
     best-effort writer), transient-local only if all are (then a late reader gets their
-    history), as ``ros2 topic echo`` and rosbag2 (adapt_request_to_offers) choose.
+    history), as ``ros2 topic echo`` and rosbag2 (adapt_request_to_offers) choose. Without a
+    publisher yet: best effort and volatile, which every publisher that appears later matches.
     """
-    return reader_qos(all(p.reliable for p in publishers), all(p.transient_local for p in publishers),
-                      depth)
+    return reader_qos(bool(publishers) and all(p.reliable for p in publishers),
+                      bool(publishers) and all(p.transient_local for p in publishers), depth)
+
+
+def qos_choices(policy: str) -> list[str]:
+    """ros2cli's choices of ``--qos-reliability`` / ``--qos-durability`` (rclpy's short keys, less
+    ``unknown``, which no reader can request)."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    kind = {"reliability": ReliabilityPolicy, "durability": DurabilityPolicy}[policy]
+    return [key for key in kind.short_keys() if key != "unknown"]
+
+
+def override_qos(qos: Any, reliability: str | None = None, durability: str | None = None) -> Any:
+    """``qos`` with the policies given by their short keys (``reliable``, ``transient_local``, ...)."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    if reliability is not None:
+        qos.reliability = ReliabilityPolicy.get_from_short_key(reliability)
+    if durability is not None:
+        qos.durability = DurabilityPolicy.get_from_short_key(durability)
+    return qos
 
 
 def is_hidden(name: str) -> bool:

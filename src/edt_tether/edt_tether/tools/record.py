@@ -54,6 +54,7 @@ from mcap.writer import CompressionType, Writer
 
 from edt_tether.tools.graph import GraphError, is_hidden, reader_qos
 from edt_tether.tools.graph import message_class as graph_message_class
+from edt_tether.tools.graph import split_type_name as graph_split_type_name
 
 #: Uncompressed bytes after which a chunk is closed and written to disk.
 CHUNK_BYTES = 64 * 1024
@@ -73,8 +74,6 @@ SEPARATOR = "=" * 80
 PRIMITIVE_TYPES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring"})
-_NAME = r"[A-Za-z][A-Za-z0-9_]*"
-_TYPE_NAME = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
 _RMW_DURATION_INFINITE_NS = 2**63 - 1
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -87,11 +86,10 @@ class RecordError(Exception):
 
 def split_type_name(type_name: str) -> tuple[str, str, str]:
     """``(package, namespace, type)`` of ``pkg/msg/Type`` or ``pkg/Type`` (namespace ``msg``)."""
-    match = _TYPE_NAME.match(type_name)
-    if match is None:
-        raise RecordError(f"type name {type_name!r} is not of the form pkg/msg/Type or pkg/Type")
-    package, namespace, name = match.groups()
-    return package, namespace or "msg", name
+    try:
+        return graph_split_type_name(type_name)
+    except GraphError as error:
+        raise RecordError(str(error)) from None
 
 
 def share_directory(package: str) -> Path:
