@@ -8,7 +8,8 @@
   a best-effort publisher matches nothing and says so on stderr.
 - A DiagnosticArray published best-effort and volatile: echo must pick a best-effort reader to
   match at all, and prints the nested sequences like ``ros2 topic echo``.
-- ``edt topics -v``: each topic's type and counts, and the endpoints' node and QoS.
+- ``edt topics -v``: each topic's type and counts, and the endpoints' node and QoS; without
+  ``--wait`` the same list once the graph has settled, and no warning.
 - A topic that never appears, and one whose publisher never writes: exit status 4 and one
   line naming the topic.
 
@@ -170,6 +171,9 @@ def test_echo_prints_fields_and_csv_and_topics_lists_types_and_counts(ros) -> No
                           "    subscriber  /system_test_probe  (reliable, transient_local)"]
     # The tool's own (hidden) node is not listed as an endpoint.
     assert "_edt_" not in out
+    # Without --wait: listens until the graph has settled, and prints the same list, no warning.
+    code, settled_out, err = _finish(_edt(ros, "topics_settled", "topics", "-v"))
+    assert (code, err, settled_out) == (0, "", out)
 
 
 def test_echo_matches_a_best_effort_publisher_and_prints_nested_sequences(ros) -> None:

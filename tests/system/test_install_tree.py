@@ -214,9 +214,9 @@ def test_colcon_test_runs_and_reports_the_unit_tests(tmp_path: Path) -> None:
             "--test-result-base", str(tmp_path / "results")], tmp_path, env)
     report = colcon(["--log-base", str(tmp_path / "log"), "test-result", "--test-result-base",
                      str(tmp_path / "results"), "--all"], tmp_path, env).stdout
-    collected = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider",
-                                str(REPO / "tests" / "unit")], capture_output=True, text=True, timeout=300,
-                               env={**os.environ, "AMENT_PREFIX_PATH": str(VENV)})
+    collected = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p",
+                                "no:cacheprovider", str(REPO / "tests" / "unit")], capture_output=True,
+                               text=True, timeout=300, env={**os.environ, "AMENT_PREFIX_PATH": str(VENV)})
     expected = int(re.search(r"^(\d+) tests? collected", collected.stdout, re.MULTILINE).group(1))
     assert expected > 500, collected.stdout[-500:]
     summary = re.search(r"^Summary: (\d+) tests, (\d+) errors, (\d+) failures, (\d+) skipped$", report,

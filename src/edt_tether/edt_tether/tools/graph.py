@@ -2,7 +2,11 @@
 
 ``edt topics`` (this module's :func:`topics_main`) lists the topics with their types and
 publisher / subscriber counts, like ``ros2 topic list -t`` plus ``ros2 topic info``; ``-v``
-adds each endpoint's node and QoS. :mod:`edt_tether.tools.echo` uses the helpers to find a
+adds each endpoint's node and QoS. Discovery delivers the graph piece by piece (participants,
+then endpoints, then their node names), over up to seconds on a loaded machine, so the list is
+printed once it has not changed for :data:`SETTLE_S` with every endpoint's node named
+(:class:`GraphSettler`), or after ``--wait S`` exactly; a list that may still be partial then
+comes with a warning on stderr, never silently. :mod:`edt_tether.tools.echo` uses the helpers to find a
 topic's type on the graph and a QoS that matches its publishers.
 
 The tools' own node is hidden (its name starts with ``_``, as ros2cli's nodes) and its own
@@ -31,8 +35,12 @@ EXIT_USAGE = 2
 EXIT_TIMEOUT = 4
 #: How often the graph is polled while waiting for a topic (s).
 POLL_S = 0.05
-#: Longest extra wait of ``edt topics`` for the names of endpoints already discovered (s).
-NAME_GRACE_S = 2.0
+#: ``edt topics``: the graph counts as complete once unchanged this long, every node named (s).
+SETTLE_S = 1.0
+#: ... or, while no topic at all has appeared, this long (discovery may take seconds under load).
+EMPTY_SETTLE_S = 3.0
+#: ... and the list is printed (with a warning) at the latest after this long without ``--wait``.
+MAX_WAIT_S = 10.0
 #: What rmw reports as the node of an endpoint whose node is not known yet.
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
@@ -257,6 +265,61 @@ def _unnamed(topics: Sequence[TopicInfo]) -> bool:
     return any(UNKNOWN_NODE in e.node for t in topics for e in (*t.publishers, *t.subscribers))
 
 
+class GraphSettler:
+    """When a tool has seen enough of the graph: no change for a while, every endpoint's node named.
+
+    No ROS here: :meth:`update` gets what the graph showed (any comparable value) and the time.
+
+    Parameters
+    ----------
+    start_s : time of the first look (s, monotonic).
+    wait_s : listen exactly this long (``--wait``); None: until settled, at most ``max_wait_s``.
+    """
+
+    def __init__(self, start_s: float, wait_s: float | None = None, settle_s: float = SETTLE_S,
+                 empty_settle_s: float = EMPTY_SETTLE_S, max_wait_s: float = MAX_WAIT_S) -> None:
+        self.start_s = start_s
+        self.wait_s = wait_s
+        self.settle_s = settle_s
+        self.empty_settle_s = empty_settle_s
+        self.max_wait_s = max_wait_s
+        self._seen: Any = None
+        self._complete = False
+        self._empty = True
+        self.changed_s = start_s
+
+    def update(self, seen: Any, complete: bool, empty: bool, now_s: float) -> None:
+        """What the graph shows at ``now_s``; ``complete``: every endpoint's node is named."""
+        if seen != self._seen:
+            self._seen = seen
+            self.changed_s = now_s
+        self._complete = complete
+        self._empty = empty
+
+    def settled(self, now_s: float) -> bool:
+        """Unchanged for the settle time (longer while empty), and complete."""
+        quiet = self.empty_settle_s if self._empty else self.settle_s
+        return self._complete and now_s - self.changed_s >= quiet
+
+    def done(self, now_s: float) -> bool:
+        """Whether to stop listening and print."""
+        if self.wait_s is not None:
+            return now_s - self.start_s >= self.wait_s
+        return self.settled(now_s) or now_s - self.start_s >= self.max_wait_s
+
+    def warning(self, now_s: float) -> str | None:
+        """Why the list printed at ``now_s`` may be partial, or None."""
+        if self.settled(now_s):
+            return None
+        listened = now_s - self.start_s
+        if not self._complete:
+            why = "some endpoints' nodes were not named yet"
+        else:
+            why = f"it last changed {now_s - self.changed_s:.1f} s before the end"
+        return (f"the graph was still changing after {listened:.1f} s of discovery ({why}); the list may be "
+                "incomplete: run again, or give a longer --wait")
+
+
 def topics_parser() -> argparse.ArgumentParser:
     from edt_tether.cli import _Parser, finite_number
 
@@ -267,8 +330,10 @@ def topics_parser() -> argparse.ArgumentParser:
     parser.add_argument("--include-hidden", action="store_true", help="also topics with a name part "
                         "starting with '_' (e.g. action internals)")
     parser.add_argument("--wait", type=finite_number("--wait", high=86400.0, unit="s"),
-                        default=1.0, metavar="S",
-                        help="listen to discovery this long before listing (default 1 s)")
+                        default=None, metavar="S",
+                        help=f"listen to discovery exactly S seconds (default: until the graph has not "
+                        f"changed for {SETTLE_S:g} s, {EMPTY_SETTLE_S:g} s while empty, at most "
+                        f"{MAX_WAIT_S:g} s); a list that may be partial is printed with a warning")
     return parser
 
 
@@ -276,18 +341,22 @@ def topics_main(argv: list[str] | None = None) -> int:
     args = topics_parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
         with graph_node("topics") as node:
-            time.sleep(args.wait)
-            topics = list_topics(node, args.include_hidden)
-            # An endpoint is discovered before its node's name (a separate ROS topic) arrives.
-            deadline = time.monotonic() + NAME_GRACE_S
-            while _unnamed(topics) and time.monotonic() < deadline:
-                time.sleep(POLL_S)
+            settler = GraphSettler(time.monotonic(), args.wait)
+            while True:
                 topics = list_topics(node, args.include_hidden)
+                now = time.monotonic()
+                settler.update(tuple(topics), not _unnamed(topics), not topics, now)
+                if settler.done(now):
+                    break
+                time.sleep(POLL_S)
     except KeyboardInterrupt:
         return EXIT_OK
     lines = format_topics(topics, args.verbose)
+    warning = settler.warning(now)
+    if warning is not None:
+        print(f"edt topics: warning: {warning}", file=sys.stderr)
     if not lines:
-        print(f"edt topics: no topics found within {args.wait:g} s (ROS_DOMAIN_ID="
+        print(f"edt topics: no topics found within {now - settler.start_s:.1f} s (ROS_DOMAIN_ID="
               f"{os.environ.get('ROS_DOMAIN_ID', '0')})", file=sys.stderr)
     for line in lines:
         print(line)
