@@ -9,6 +9,7 @@ the schema text stored in the file, never with this project's message classes.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import yaml
 from edt_interfaces.msg import TetherState
 from edt_tether.nodes.common import LOOP_PUB_QOS, LOOP_WRITER_DEPTH, TETHER_STATE_TOPIC, to_stamp
 from edt_tether.tools import record
@@ -110,8 +112,8 @@ def bed_factory(tmp_path: Path, _session_tag: str) -> Iterator:
 
 
 def start_recorder(bed: RosTestBed, path: Path, *args: str) -> subprocess.Popen:
-    process = bed.processes.start("recorder", [sys.executable, "-m", "edt_tether.cli", "record", str(path),
-                                               *args])
+    process = bed.processes.start("recorder", [sys.executable, "-m", "edt_tether.cli", "record", "-o",
+                                               str(path), *args])
     return process.popen
 
 
@@ -175,9 +177,29 @@ def test_round_trip_through_rosbags(bed_factory, tmp_path: Path) -> None:
             assert channels[topic].metadata["topic_type_hash"] == graph_hash
         state_times = [(m.log_time, m.publish_time) for _s, c, m in reader.iter_messages(
             topics=[TETHER_STATE_TOPIC])]
-    assert [publish for _log, publish in state_times] == [
-        10 * step * 1_000_000_000 + 250_000_000 for step in range(STATE_COUNT)]
-    assert all(start_ns <= log <= end_ns for log, _publish in state_times)
+        bag = [yaml.safe_load(r.metadata["serialized_metadata"]) for r in reader.iter_metadata()
+               if r.name == "rosbag2"]
+    # log_time is when the recorder received it, publish_time when the publisher wrote it (the
+    # middleware's source timestamp: this host's clock, between the first and last publish)
+    assert all(start_ns <= publish <= log <= end_ns for log, publish in state_times)
+    publish_times = [publish for _log, publish in state_times]
+    assert publish_times == sorted(publish_times) and len(set(publish_times)) > STATE_COUNT // 2
+    assert all(publish != 10 * step * 1_000_000_000 + 250_000_000  # not the header's sim time
+               for step, publish in enumerate(publish_times))
+    # the rosbag2 metadata record rosbag2's MCAP writer adds, here of a one-file bag
+    assert len(bag) == 1
+    info = bag[0]
+    assert (info["version"], info["storage_identifier"]) == (9, "mcap")
+    assert info["relative_file_paths"] == ["run.mcap"]
+    assert info["message_count"] == STATE_COUNT + ARRAY_COUNT
+    assert info["custom_data"] == {record.PUBLISH_TIME_KEY: "source_timestamp"}
+    counts = {t["topic_metadata"]["name"]: (t["topic_metadata"]["type"], t["message_count"])
+              for t in info["topics_with_message_count"]}
+    assert counts == {TETHER_STATE_TOPIC: ("edt_interfaces/msg/TetherState", STATE_COUNT),
+                      ARRAY_TOPIC: ("std_msgs/msg/Float64MultiArray", ARRAY_COUNT)}
+    logs = [log for log, _publish in state_times]
+    assert info["starting_time"]["nanoseconds_since_epoch"] <= min(logs)
+    assert info["starting_time"]["nanoseconds_since_epoch"] + info["duration"]["nanoseconds"] >= max(logs)
 
 
 def test_killed_recorder_loses_at_most_the_open_chunk(bed_factory, tmp_path: Path) -> None:
@@ -221,11 +243,16 @@ def test_killed_recorder_loses_at_most_the_open_chunk(bed_factory, tmp_path: Pat
 
 
 @pytest.mark.parametrize(("args", "expected"), [
-    ([], "FILE.mcap is required"),
-    (["a.mcap", "edt/tether_state"], "TOPIC: 'edt/tether_state' must start with '/'"),
-    (["a.mcap", "--chunk-age", "0"], "argument --chunk-age: must be > 0, got 0"),
-    (["a.mcap", "--chunk-size", "0"], "argument --chunk-size: must be >= 1, got 0"),
-    (["a.mcap", "--repair", "x", "y"], "--repair takes IN and OUT and no FILE or TOPIC"),
+    ([], "nothing to record: give TOPIC names, -a (every topic) or -e REGEX, as ros2 bag record"),
+    (["a.mcap"], "nothing to record"),
+    (["-o", "a.mcap", "b.mcap", "-a"], "argument -o: given, and 'b.mcap' names an output file too"),
+    (["-o", "a.mcap", "bad topic"], "argument TOPIC: topic 'bad topic' is not a valid ROS topic name"),
+    (["-o", "a.mcap", "-x", "x"], "argument -x: filters the topics of -a or -e, and neither is given"),
+    (["-o", "a.mcap", "-e", "(("], "argument -e: '((' is not a regular expression"),
+    (["-o", "a.mcap", "-a", "--chunk-age", "0"], "argument --chunk-age: must be > 0, got 0"),
+    (["-o", "a.mcap", "-a", "--chunk-size", "0"], "argument --chunk-size: must be >= 1, got 0"),
+    (["a.mcap", "--repair", "x", "y"], "--repair takes IN and OUT and no output, TOPIC, -a or -e"),
+    (["-o", ".", "-a"], "argument -o: the bag directory '.' already exists"),
 ])
 def test_bad_arguments_name_the_argument(args: list[str], expected: str, capsys) -> None:
     with pytest.raises(SystemExit) as exit_info:
@@ -256,3 +283,100 @@ def test_repair_refuses_a_file_that_is_not_mcap(tmp_path: Path, capsys) -> None:
     assert record.main(["--repair", str(source), str(tmp_path / "out.mcap")]) == 1
     assert "is not an MCAP file" in capsys.readouterr().err
     assert not (tmp_path / "out.mcap").exists()
+
+
+def test_topic_selection_is_ros2_bag_records() -> None:
+    include, exclude = re.compile(r"^/edt/"), re.compile("command")
+    names = ["/edt/tether_state", "/edt/resistance_command", "/clock", "/edt/_internal", "/_hidden/x"]
+    picked = {
+        "named": [t for t in names if record.topic_selected(t, ["/clock", "/_hidden/x"])],
+        "all": [t for t in names if record.topic_selected(t, record_all=True)],
+        "all hidden": [t for t in names if record.topic_selected(t, record_all=True, include_hidden=True)],
+        "regex": [t for t in names if record.topic_selected(t, include=include)],
+        "regex less exclude": [t for t in names
+                               if record.topic_selected(t, include=include, exclude=exclude)],
+        "named beats exclude": [t for t in names if record.topic_selected(t, ["/edt/resistance_command"],
+                                                                          record_all=True, exclude=exclude)],
+    }
+    assert picked == {
+        "named": ["/clock", "/_hidden/x"],
+        "all": ["/edt/tether_state", "/edt/resistance_command", "/clock"],
+        "all hidden": names,
+        "regex": ["/edt/tether_state", "/edt/resistance_command"],
+        "regex less exclude": ["/edt/tether_state"],
+        "named beats exclude": ["/edt/tether_state", "/edt/resistance_command", "/clock"],
+    }
+
+
+def test_bag_directory_with_regex_selection_opens_with_rosbag2_metadata(bed_factory, tmp_path: Path) -> None:
+    """-o DIR -e REGEX -x REGEX: DIR/DIR_0.mcap and DIR/metadata.yaml, which rosbags' rosbag2 reader needs."""
+    bed = bed_factory(73)
+    probe = bed.probe("recording_selection_publisher")
+    wanted = probe.publisher(ARRAY_TOPIC, Float64MultiArray, ARRAY_QOS)
+    excluded = probe.publisher("/edt_test/array_skipped", Float64MultiArray, ARRAY_QOS)
+    other = probe.publisher("/elsewhere/array", Float64MultiArray, ARRAY_QOS)
+    bag = tmp_path / "selected"
+    recorder = start_recorder(bed, bag, "-e", "^/edt_test/", "-x", "skipped", "--chunk-age", "0.2")
+    wait_until(lambda: wanted.get_subscription_count() >= 1, WAIT_S, "the recorder's subscription",
+               bed.processes)
+    time.sleep(1.0)  # discovery polls every 0.1 s: a wrong subscription would exist by now
+    assert (excluded.get_subscription_count(), other.get_subscription_count()) == (0, 0)
+    for index in range(ARRAY_COUNT):
+        for publisher in (wanted, excluded, other):
+            publisher.publish(make_array(index))
+    wait_until(lambda: complete_messages(bag / "selected_0.mcap") >= ARRAY_COUNT, WAIT_S,
+               "the messages in the file", bed.processes)
+    os.killpg(recorder.pid, signal.SIGINT)
+    assert recorder.wait(20.0) == 0
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "selected_0.mcap"]
+    with Reader(bag) as reader:  # a directory: rosbags reads metadata.yaml
+        assert [(c.topic, c.msgtype, c.msgcount) for c in reader.connections] == [
+            (ARRAY_TOPIC, "std_msgs/msg/Float64MultiArray", ARRAY_COUNT)]
+        assert reader.message_count == ARRAY_COUNT
+        offered = reader.connections[0].ext.offered_qos_profiles
+        assert [q.reliability.name for q in offered] == ["RELIABLE"]
+        assert reader.connections[0].digest.startswith("RIHS01_")
+
+
+def test_message_info_is_taken_only_where_the_executor_passes_it(bed_factory) -> None:
+    """rclpy 7.1.6's EventsExecutor fails on a callback that takes the message info: the recorder
+    then takes the message alone. This test fails once rclpy fixes that (then drop the fallback)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+    from std_msgs.msg import String
+
+    assert record.takes_message_info(None) is False
+    bed = bed_factory(74)
+    context = Context()
+    rclpy.init(context=context, domain_id=bed.domain_id)
+    try:
+        outcomes = {}
+        for kind in (SingleThreadedExecutor, EventsExecutor):
+            node = rclpy.create_node(f"info_{kind.__name__.lower()}", context=context)
+            executor = kind(context=context)
+            executor.add_node(node)
+            assert record.takes_message_info(node.executor) is (kind is SingleThreadedExecutor)
+            got: list[dict] = []
+            node.create_subscription(String, "/edt_test/info",
+                                     lambda msg, info, got=got: got.append(info), 10)
+            publisher = node.create_publisher(String, "/edt_test/info", 10)
+            wait_until(lambda publisher=publisher: publisher.get_subscription_count() >= 1, WAIT_S,
+                       "the match", bed.processes)
+            publisher.publish(String(data="x"))
+            try:
+                deadline = time.monotonic() + 10.0
+                while not got and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.05)
+                outcomes[kind.__name__] = sorted(got[0]) if got else "nothing"
+            except SystemError as error:
+                outcomes[kind.__name__] = str(error)
+            executor.shutdown()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert outcomes == {
+        "SingleThreadedExecutor": ["publication_sequence_number", "received_timestamp",
+                                   "reception_sequence_number", "source_timestamp"],
+        "EventsExecutor": "null argument to internal routine"}

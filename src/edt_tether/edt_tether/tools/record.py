@@ -13,9 +13,17 @@ Foxglove, PlotJuggler and the ``rosbags`` package read it):
   metadata ``offered_qos_profiles`` (YAML list with one QoS dict per publisher, the keys and
   value names of rosbag2 Jazzy, durations as ``{sec, nsec}``) and ``topic_type_hash``
   (``RIHS01_...`` as the graph reports it);
-- ``log_time`` = receive time (wall clock, ns since the Unix epoch); ``publish_time`` = the
-  message's ``header.stamp`` when its first field is a ``std_msgs/Header`` (sim time for this
-  project's messages), else the receive time (rosbag2 itself sets both to the receive time).
+- ``log_time`` = the receive time, ``publish_time`` = the source time: the middleware's
+  ``received_timestamp`` and ``source_timestamp`` of the sample (ns since the Unix epoch, the
+  system clocks of the recorder's and the publisher's hosts), which rclpy hands to a
+  subscription callback that takes a second argument (its message info), raw subscriptions
+  included. That is what rosbag2 writes since it records the middleware's timestamps (ros2/rosbag2
+  pull request 1531; older rosbag2 wrote the receive time into both). A stamp the middleware
+  leaves at 0 falls back to the wall clock at the callback (log_time) or to log_time.
+- a Metadata record ``rosbag2`` whose ``serialized_metadata`` is the bag's rosbag2 metadata
+  (version 9: topics with types, QoS, hashes and counts, start, duration, files), as rosbag2's
+  MCAP writer adds it; a recording into a bag directory (``-o DIR``) also gets that text as
+  ``DIR/metadata.yaml`` beside ``DIR/<DIR name>_0.mcap``, which rosbag2 needs to open a directory.
 
 Crash safety: messages go into small chunks (:data:`CHUNK_BYTES` uncompressed, or older than
 :data:`CHUNK_AGE_S`); a chunk closed is written and fsync'ed at once. A recorder killed
@@ -27,6 +35,10 @@ finished file. SIGINT / SIGTERM finish the file normally.
 The recorder subscribes to a requested topic once the graph shows a publisher of it, with the
 QoS rosbag2 chooses (reliable / transient-local only if every publisher offers it) and a deep
 history, so that it matches the loop's observers (:data:`edt_tether.nodes.common.OBSERVER_QOS`).
+Which topics (:func:`topic_selected`), as ``ros2 bag record``: the TOPICs named, and with ``-a``
+every other topic, or with ``-e REGEX`` every topic the expression finds (``re.search``), less
+those ``-x REGEX`` finds and, unless ``--include-hidden-topics``, hidden ones (a name part
+starting with ``_``); a named TOPIC is always recorded.
 """
 
 from __future__ import annotations
@@ -52,7 +64,7 @@ from mcap.records import Channel, Footer, Header, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from edt_tether.tools.graph import GraphError, is_hidden, reader_qos
+from edt_tether.tools.graph import GraphError, full_topic_name, is_hidden, reader_qos
 from edt_tether.tools.graph import message_class as graph_message_class
 from edt_tether.tools.graph import split_type_name as graph_split_type_name
 
@@ -67,6 +79,11 @@ SUBSCRIPTION_DEPTH = 100_000
 #: On SIGINT / SIGTERM, the longest time (s) spent writing messages already received.
 DRAIN_TIMEOUT_S = 2.0
 MCAP_PROFILE = "ros2"
+#: rosbag2 metadata format written (Jazzy's: QoS profiles as YAML lists).
+METADATA_VERSION = 9
+ROS_DISTRO = "jazzy"
+#: custom_data key of the bag metadata saying what publish_time holds.
+PUBLISH_TIME_KEY = "edt_tether.publish_time"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
 SEPARATOR = "=" * 80
@@ -182,26 +199,77 @@ def message_class(type_name: str) -> type:
         raise RecordError(str(error)) from None
 
 
-def has_header(msg_type: type) -> bool:
-    """Whether the first field of ``msg_type`` is a std_msgs/Header (its stamp opens the CDR)."""
-    fields = list(msg_type.get_fields_and_field_types().items())
-    return bool(fields) and fields[0][1] == "std_msgs/Header"
+def topic_selected(topic: str, topics: Sequence[str] = (), record_all: bool = False,
+                   include: re.Pattern[str] | None = None, exclude: re.Pattern[str] | None = None,
+                   include_hidden: bool = False) -> bool:
+    """Whether ``topic`` is recorded (module docstring): named, or (all / found by ``include``) and
+    neither found by ``exclude`` nor hidden without ``include_hidden``."""
+    if topic in topics:
+        return True
+    if not (record_all or (include is not None and include.search(topic))):
+        return False
+    if exclude is not None and exclude.search(topic):
+        return False
+    return include_hidden or not is_hidden(topic)
 
 
-def header_stamp_ns(cdr: bytes) -> int | None:
-    """``header.stamp`` (ns) of a CDR message whose first field is a Header; None if negative."""
-    if len(cdr) < 12:
-        return None
-    endian = "<" if cdr[1] & 1 else ">"
-    sec, nanosec = struct.unpack_from(endian + "iI", cdr, 4)
-    return sec * 1_000_000_000 + nanosec if sec >= 0 else None
+def takes_message_info(executor: Any) -> bool:
+    """Whether subscription callbacks spun by ``executor`` may take the message info.
+
+    rclpy's Python executors (``rclpy.executors.Executor``: single- and multi-threaded) pass it;
+    rclpy 7.1.6's EventsExecutor (C++) raises ``SystemError: null argument to internal routine``
+    on a subscription whose callback takes it (raw or not). Under that one, or an executor not
+    known yet, the recorder takes the message alone: publish_time is then the receive time, as
+    rosbag2 wrote before it recorded the middleware's timestamps.
+    """
+    from rclpy.executors import Executor
+
+    return isinstance(executor, Executor)
+
+
+def _yaml(value: Any) -> str:
+    return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
+
+
+def bag_metadata(path: Path, topics: Sequence[dict[str, Any]], start_ns: int, end_ns: int,
+                 count: int) -> dict[str, Any]:
+    """rosbag2's metadata (version 9, Jazzy's keys) of the one-file bag ``path``.
+
+    ``topics``: per topic ``name``, ``type``, ``offered`` (rclpy QoS profiles), ``hash`` and
+    ``count``; ``start_ns`` / ``end_ns``: first and last log_time (ns).
+    """
+    duration = max(0, end_ns - start_ns) if count else 0
+    start = start_ns if count else 0
+    return {
+        "version": METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": count,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t["name"], "type": t["type"],
+                                "serialization_format": MESSAGE_ENCODING,
+                                "offered_qos_profiles": [qos_dict(q) for q in t["offered"]],
+                                "type_description_hash": t["hash"]},
+             "message_count": t["count"]}
+            for t in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [path.name],
+        "files": [{"path": path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration}, "message_count": count}],
+        "custom_data": None,
+        "ros_distro": ROS_DISTRO,
+    }
 
 
 @dataclass
 class _Topic:
     channel_id: int
-    stamped: bool
     subscription: Any
+    type_name: str = ""
+    offered: tuple[Any, ...] = ()
+    type_hash: str = ""
     sequence: int = 0
 
 
@@ -216,15 +284,24 @@ class Recorder:
     path
         Output file (``.mcap``); overwritten.
     topics
-        Topic names to record; empty: every topic with a publisher, hidden ones excepted (as
-        ``ros2 bag record -a``). A topic is subscribed once a publisher appears.
+        Topic names to record; with neither ``topics`` nor ``include``: every topic with a
+        publisher (``record_all``; as ``ros2 bag record -a``). A topic is subscribed once a
+        publisher appears.
     chunk_bytes, chunk_age_s
         A chunk is closed (written, fsync'ed) when it holds more than ``chunk_bytes`` bytes or
         its first message is older than ``chunk_age_s`` (s).
+    include, exclude, include_hidden, record_all
+        The selection of :func:`topic_selected`.
+    metadata_path
+        Where to write the bag's metadata.yaml when the recording finishes (a bag directory's);
+        None: none (the metadata is in the file's ``rosbag2`` record either way).
     """
 
     def __init__(self, node: Any, path: str | os.PathLike, topics: Sequence[str] = (),
-                 chunk_bytes: int = CHUNK_BYTES, chunk_age_s: float = CHUNK_AGE_S) -> None:
+                 chunk_bytes: int = CHUNK_BYTES, chunk_age_s: float = CHUNK_AGE_S,
+                 include: re.Pattern[str] | None = None, exclude: re.Pattern[str] | None = None,
+                 include_hidden: bool = False, record_all: bool | None = None,
+                 metadata_path: str | os.PathLike | None = None) -> None:
         if chunk_bytes < 1:
             raise ValueError(f"chunk_bytes must be >= 1, got {chunk_bytes}")
         if not chunk_age_s > 0.0:
@@ -235,6 +312,9 @@ class Recorder:
         self.node = node
         self.path = Path(path)
         self.topics = tuple(topics)
+        self.include, self.exclude, self.include_hidden = include, exclude, include_hidden
+        self.record_all = (not topics and include is None) if record_all is None else record_all
+        self.metadata_path = None if metadata_path is None else Path(metadata_path)
         self.chunk_bytes = chunk_bytes
         self.chunk_age_s = chunk_age_s
         #: Messages written, by topic.
@@ -247,6 +327,10 @@ class Recorder:
         self._timers: list[Any] = []
         self._chunk_bytes_open = 0
         self._chunk_opened = 0.0
+        self._first_log_ns: int | None = None
+        self._last_log_ns = 0
+        #: Whether publish_time is the source time (:func:`takes_message_info`); set by start().
+        self.source_timestamps = False
 
     @property
     def recording(self) -> bool:
@@ -258,6 +342,7 @@ class Recorder:
 
         if self._writer is not None:
             raise RecordError(f"already recording to {self.path}")
+        self.source_timestamps = takes_message_info(self.node.executor)
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed in stop()
         # Chunks are closed by this class (size or age), never by the writer itself.
         self._writer = Writer(self._file, chunk_size=2**62, compression=CompressionType.NONE)
@@ -277,16 +362,31 @@ class Recorder:
         for recorded in self._recorded.values():
             if recorded.subscription is not None:
                 self.node.destroy_subscription(recorded.subscription)
-        self._recorded = {}
         with self._lock:
             if self._writer is None:
+                self._recorded = {}
                 return
+            metadata = self.metadata()
+            self._recorded = {}
+            self._writer.add_metadata("rosbag2", {"serialized_metadata": _yaml(metadata)})
             self._writer.finish()
             self._sync()
             assert self._file is not None
             self._file.close()
             self._writer = None
             self._file = None
+        if self.metadata_path is not None:
+            self.metadata_path.write_text(_yaml({"rosbag2_bagfile_information": metadata}), encoding="utf-8")
+
+    def metadata(self) -> dict[str, Any]:
+        """rosbag2's metadata of the recording so far (:func:`bag_metadata`)."""
+        topics = [{"name": topic, "type": t.type_name, "offered": t.offered, "hash": t.type_hash,
+                   "count": self.counts[topic]} for topic, t in sorted(self._recorded.items()) if t.type_name]
+        metadata = bag_metadata(self.path, topics, self._first_log_ns or 0, self._last_log_ns,
+                                sum(self.counts.values()))
+        metadata["custom_data"] = {PUBLISH_TIME_KEY: "source_timestamp" if self.source_timestamps
+                                   else "receive_time"}
+        return metadata
 
     def discover(self) -> None:
         """Subscribe to every requested topic that now has a publisher."""
@@ -295,9 +395,8 @@ class Recorder:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self._recorded or not types:
                 continue
-            if self.topics and topic not in self.topics:
-                continue
-            if not self.topics and is_hidden(topic):
+            if not topic_selected(topic, self.topics, self.record_all, self.include, self.exclude,
+                                  self.include_hidden):
                 continue
             publishers = self.node.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -306,7 +405,7 @@ class Recorder:
                 self._subscribe(topic, publishers[0].topic_type, publishers)
             except RecordError as error:
                 self.node.get_logger().error(f"not recording {topic}: {error}")
-                self._recorded[topic] = _Topic(0, False, None)
+                self._recorded[topic] = _Topic(0, None)
 
     def _subscribe(self, topic: str, type_name: str, publishers: Sequence[Any]) -> None:
         msg_type = message_class(type_name)
@@ -320,24 +419,31 @@ class Recorder:
             channel_id = self._writer.register_channel(
                 topic, MESSAGE_ENCODING, self._schemas[type_name],
                 {"offered_qos_profiles": offered_qos_profiles(offered), "topic_type_hash": type_hash})
-        recorded = _Topic(channel_id, has_header(msg_type), None)
+        recorded = _Topic(channel_id, None, type_name, tuple(offered), type_hash)
+        if self.source_timestamps:
+            # Two parameters: rclpy then passes the message info (the middleware's timestamps) too.
+            callback = lambda data, info: self._on_message(topic, recorded, data, info)  # noqa: E731
+        else:
+            callback = lambda data: self._on_message(topic, recorded, data, {})  # noqa: E731
         recorded.subscription = self.node.create_subscription(
-            msg_type, topic, lambda data: self._on_message(topic, recorded, data),
-            subscription_qos(offered), raw=True)
+            msg_type, topic, callback, subscription_qos(offered), raw=True)
         self._recorded[topic] = recorded
         self.node.get_logger().info(f"recording {topic} ({type_name})")
 
-    def _on_message(self, topic: str, recorded: _Topic, data: bytes) -> None:
-        received_ns = time.time_ns()
-        stamp = header_stamp_ns(data) if recorded.stamped else None
+    def _on_message(self, topic: str, recorded: _Topic, data: bytes, info: dict[str, int]) -> None:
+        received_ns = info.get("received_timestamp") or time.time_ns()
+        source_ns = info.get("source_timestamp") or received_ns
         with self._lock:
             if self._writer is None:
                 return
             recorded.sequence += 1
             self._writer.add_message(recorded.channel_id, log_time=received_ns, data=data,
-                                     publish_time=received_ns if stamp is None else stamp,
-                                     sequence=recorded.sequence)
+                                     publish_time=source_ns, sequence=recorded.sequence)
             self.counts[topic] += 1
+            if self._first_log_ns is None:
+                self._first_log_ns = received_ns
+            self._first_log_ns = min(self._first_log_ns, received_ns)
+            self._last_log_ns = max(self._last_log_ns, received_ns)
             if self._chunk_bytes_open == 0:
                 self._chunk_opened = time.monotonic()
             self._chunk_bytes_open += len(data) + 31  # + the Message record's own fields
@@ -422,11 +528,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog="edt record",
-        description="Record topics to a rosbag2-compatible MCAP file until Ctrl-C / SIGTERM, or "
-                    "repair an unfinished recording.")
-    parser.add_argument("file", nargs="?", metavar="FILE.mcap", help="output file (overwritten)")
+        description="Record topics to a rosbag2-compatible MCAP bag until Ctrl-C / SIGTERM (ros2 bag "
+                    "record's -o, -a, -e, -x), or repair an unfinished recording.")
     parser.add_argument("topics", nargs="*", metavar="TOPIC",
-                        help="topics to record (default: every topic with a publisher)")
+                        help="topics to record (names without a leading '/' are taken from the root); "
+                        "a first argument ending in .mcap is the output file, as -o FILE.mcap")
+    parser.add_argument("-o", "--output", default=None, metavar="PATH",
+                        help="a bag directory PATH (PATH/<name>_0.mcap and PATH/metadata.yaml, must not "
+                        "exist), or with the suffix .mcap one file (overwritten); default: a directory "
+                        "rosbag2_YYYY_MM_DD-HH_MM_SS")
+    parser.add_argument("-a", "--all", dest="record_all", action="store_true",
+                        help="every topic with a publisher (hidden ones with --include-hidden-topics)")
+    parser.add_argument("-e", "--regex", default=None, metavar="REGEX",
+                        help="also every topic the regular expression finds in its name")
+    parser.add_argument("-x", "--exclude-regex", default=None, metavar="REGEX",
+                        help="not the topics of -a or -e this regular expression finds")
+    parser.add_argument("--include-hidden-topics", action="store_true",
+                        help="-a and -e also take hidden topics (a name part starting with '_')")
     parser.add_argument("--repair", nargs=2, metavar=("IN", "OUT"),
                         help="rewrite the complete part of an unfinished recording IN into OUT")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
@@ -439,22 +557,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _regex(parser: argparse.ArgumentParser, flag: str, text: str | None) -> re.Pattern[str] | None:
+    if text is None:
+        return None
+    try:
+        return re.compile(text)
+    except re.error as error:
+        parser.error(f"argument {flag}: {text!r} is not a regular expression: {error}")
+
+
 def _check_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Resolve the output (args.file, args.bag_directory) and the selection; exit 2 on bad arguments."""
+    args.file = args.bag_directory = None
+    if args.topics and args.topics[0].endswith(".mcap"):
+        if args.output is not None:
+            parser.error(f"argument -o: given, and {args.topics[0]!r} names an output file too")
+        args.output, args.topics = args.topics[0], args.topics[1:]
     if args.repair is not None:
-        if args.file is not None:
-            parser.error("--repair takes IN and OUT and no FILE or TOPIC")
+        if args.output is not None or args.topics or args.record_all or args.regex is not None:
+            parser.error("--repair takes IN and OUT and no output, TOPIC, -a or -e")
         return
-    if args.file is None:
-        parser.error("FILE.mcap is required (or --repair IN OUT)")
     if args.duration is not None and not args.duration > 0.0:
         parser.error(f"argument --duration: must be > 0, got {args.duration:g}")
     if args.chunk_size < 1:
         parser.error(f"argument --chunk-size: must be >= 1, got {args.chunk_size}")
     if not args.chunk_age > 0.0:
         parser.error(f"argument --chunk-age: must be > 0, got {args.chunk_age:g}")
+    if args.exclude_regex is not None and not (args.record_all or args.regex is not None):
+        parser.error("argument -x: filters the topics of -a or -e, and neither is given")
+    if not (args.topics or args.record_all or args.regex is not None):
+        parser.error("nothing to record: give TOPIC names, -a (every topic) or -e REGEX, as ros2 bag record")
+    args.include = _regex(parser, "-e", args.regex)
+    args.exclude = _regex(parser, "-x", args.exclude_regex)
+    topics = []
     for topic in args.topics:
-        if not topic.startswith("/"):
-            parser.error(f"argument TOPIC: {topic!r} must start with '/'")
+        try:
+            topics.append(full_topic_name(topic))
+        except GraphError as error:
+            parser.error(f"argument TOPIC: {error}")
+    args.topics = topics
+    output = args.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+    if output.endswith(".mcap"):
+        args.file = output
+        return
+    directory = Path(output)
+    if directory.exists():
+        parser.error(f"argument -o: the bag directory {output!r} already exists")
+    args.bag_directory = directory
+    args.file = str(directory / f"{directory.name}_0.mcap")
 
 
 def _drain(executor: Any, recorder: Recorder, timeout_s: float = DRAIN_TIMEOUT_S) -> None:
@@ -478,12 +628,16 @@ def _record(args: argparse.Namespace) -> int:
         signal.signal(signum, lambda _signum, _frame: stop.set())
     rclpy.init(args=["edt_record"], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(args.node_name)
-    recorder = Recorder(node, args.file, args.topics, args.chunk_size, args.chunk_age)
+    if args.bag_directory is not None:
+        args.bag_directory.mkdir(parents=True)
+    recorder = Recorder(node, args.file, args.topics, args.chunk_size, args.chunk_age, args.include,
+                        args.exclude, args.include_hidden_topics, args.record_all,
+                        None if args.bag_directory is None else args.bag_directory / "metadata.yaml")
     deadline = math.inf if args.duration is None else time.monotonic() + args.duration
     try:
-        recorder.start()
         executor = SingleThreadedExecutor()
-        executor.add_node(node)
+        executor.add_node(node)  # before start(): the recorder's callbacks depend on the executor
+        recorder.start()
         print(f"recording to {args.file}; Ctrl-C to stop", flush=True)
         while not stop.is_set() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
@@ -499,7 +653,7 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``edt record FILE.mcap [TOPIC ...]`` / ``edt record --repair IN OUT``; the exit status."""
+    """``edt record [-o PATH] [-a] [-e REGEX] [-x REGEX] [TOPIC ...]``, ``--repair IN OUT``: exit status."""
     parser = build_parser()
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     _check_args(parser, args)
