@@ -157,3 +157,20 @@ def test_edt_plot_errors_name_the_file(tmp_path: Path, capsys) -> None:
     with pytest.raises(PlotError, match="is not a readable MCAP file"):
         plot_recording(not_mcap, tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()
+
+
+def test_edt_plot_of_a_bag_directory_plots_its_mcap_file(tmp_path: Path, capsys) -> None:
+    bag = tmp_path / "run"
+    bag.mkdir()
+    write_recording(bag / "run_0.mcap")
+    (bag / "metadata.yaml").write_text(
+        "rosbag2_bagfile_information:\n  version: 9\n  relative_file_paths:\n  - run_0.mcap\n",
+        encoding="utf-8")
+    series = plot_recording(bag, tmp_path / "run.png")
+    assert (len(series.states), len(series.applied)) == (STEPS, APPLIED_STEPS)
+    (bag / "run_1.mcap").write_bytes((bag / "run_0.mcap").read_bytes())
+    (bag / "metadata.yaml").unlink()
+    assert edt_main(["plot", str(bag)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"edt plot: error: {bag} is a bag directory of 2 files (run_0.mcap, run_1.mcap), not of one "
+        ".mcap file")

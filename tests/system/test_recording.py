@@ -380,3 +380,15 @@ def test_message_info_is_taken_only_where_the_executor_passes_it(bed_factory) ->
         "SingleThreadedExecutor": ["publication_sequence_number", "received_timestamp",
                                    "reception_sequence_number", "source_timestamp"],
         "EventsExecutor": "null argument to internal routine"}
+
+
+def test_record_takes_ros2_bag_records_flag_names() -> None:
+    """ros2 bag record's short and long names: -o/--output, -a/--all, -e/--regex, -x/--exclude-regex,
+    --include-hidden-topics (Jazzy's ros2bag record verb)."""
+    parser = record.build_parser()
+    short = parser.parse_args(["-o", "bag", "-a", "-e", "^/edt", "-x", "clock", "--include-hidden-topics"])
+    long = parser.parse_args(["--output", "bag", "--all", "--regex", "^/edt", "--exclude-regex", "clock",
+                              "--include-hidden-topics"])
+    assert vars(short) == vars(long)
+    assert (short.output, short.record_all, short.regex, short.exclude_regex,
+            short.include_hidden_topics) == ("bag", True, "^/edt", "clock", True)

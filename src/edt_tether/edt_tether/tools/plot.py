@@ -82,12 +82,19 @@ def _stamp_s(msg: Any) -> float:
 
 
 def read_recording(path: str | Path) -> RecordingSeries:
-    """The samples of :data:`TOPIC_FIELDS` in the MCAP file ``path`` (file order)."""
+    """The samples of :data:`TOPIC_FIELDS` in the MCAP file (or bag directory) ``path``, file order."""
     from mcap.exceptions import McapError
     from mcap.reader import NonSeekingReader
     from mcap_ros2.decoder import DecoderFactory
 
+    from edt_tether.tools.record import RecordError, bag_file
+
     path = Path(path)
+    if path.is_dir():
+        try:
+            path = bag_file(path)
+        except RecordError as error:
+            raise PlotError(str(error), EXIT_USAGE) from None
     if not path.is_file():
         raise PlotError(f"{path}: no such file", EXIT_USAGE)
     columns: dict[str, list[list[float]]] = {topic: [] for topic in TOPIC_FIELDS}
@@ -158,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(prog="edt plot", description="Plot x_A, y_A, Res and tension vs sim time from an "
                      "MCAP recording (edt record, ros2 bag record -s mcap) to PNG.")
-    parser.add_argument("recording", metavar="FILE.mcap")
+    parser.add_argument("recording", metavar="FILE.mcap", help="an MCAP file, or a bag directory "
+                        "(edt record -o DIR, ros2 bag record) of one")
     parser.add_argument("--out", metavar="FILE.png", help="output image (default: FILE.png beside the "
                         "recording)")
     return parser

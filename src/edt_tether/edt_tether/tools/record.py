@@ -227,6 +227,25 @@ def takes_message_info(executor: Any) -> bool:
     return isinstance(executor, Executor)
 
 
+def bag_file(directory: str | os.PathLike) -> Path:
+    """The MCAP file of a bag directory: the one its metadata.yaml names, else its one ``.mcap``."""
+    directory = Path(directory)
+    metadata = directory / "metadata.yaml"
+    if metadata.is_file():
+        try:
+            names = yaml.safe_load(metadata.read_text(encoding="utf-8"))["rosbag2_bagfile_information"][
+                "relative_file_paths"]
+        except (yaml.YAMLError, KeyError, TypeError) as error:
+            raise RecordError(f"{metadata} is not rosbag2 metadata: {error}") from None
+    else:
+        names = sorted(p.name for p in directory.glob("*.mcap"))
+    if len(names) != 1 or not str(names[0]).endswith(".mcap"):
+        listed = ", ".join(map(str, names))
+        raise RecordError(f"{directory} is a bag directory of {len(names)} files ({listed}), not of one "
+                          ".mcap file")
+    return directory / Path(names[0]).name
+
+
 def _yaml(value: Any) -> str:
     return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
 
