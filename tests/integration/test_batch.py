@@ -12,13 +12,13 @@ import math
 
 import numpy as np
 import pytest
-
-from edt_tether import batch
 from edt_tether.model import kernels
-from edt_tether.model.parameters import TetherParameters
 from edt_tether.model.errors import ParameterError
+from edt_tether.model.parameters import TetherParameters
 from edt_tether.scenario import Scenario, build
 from edt_tether.simulation import simulate
+
+from edt_tether import batch
 
 CASES_PER_LAW = 60
 LAWS = ("linear", "fl-exact", "fl-previous", "hybrid")

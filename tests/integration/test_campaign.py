@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-
 from edt_tether.campaign import command
 from edt_tether.campaign.engine import NONDETERMINISTIC_COLUMNS, SUMMARY_KEYS
 from edt_tether.campaign.spec import parse_spec

@@ -182,7 +182,7 @@ def _run_in_process(argv: list[str], capsys) -> tuple[int, str, str]:
     (["equilibria", "--res-u", "10", "--mass", "nan"], "--mass", "got nan"),
     (["equilibria", "--res-u", "10", "--mass", "2e5"], "--mass", "(0, 100000] kg"),
     (["simulate", "--mass", "-1"], "--mass", "(0, 100000] kg, got -1"),
-    (["simulate", "--controller", "pid"], "--controller", "one of 'linear', 'fl', 'hybrid', got pid"),
+    (["simulate", "--controller", "pid"], "--controller", "one of 'linear', 'fl', 'hybrid', 'scheduled', got pid"),
     (["simulate", "--actuator", "servo"], "--actuator", "one of 'ideal', 'potentiometer'"),
     (["simulate", "--quadrant", "5"], "--quadrant", "one of 3, 4, got 5"),
     (["simulate", "--quadrant", "3.0"], "--quadrant", "one of 3, 4, got 3.0"),

@@ -105,7 +105,7 @@ def prepare(scenario: Scenario) -> PreparedCase:
     if law_state is None:
         nonlinear = getattr(controller, "nonlinear", None)
         law_state = (nonlinear.state if nonlinear is not None
-                     else kernels.LawState(0.0, math.pi, math.nan))
+                     else kernels.LawState(0.0, math.pi, math.nan, 0))
     actuator = setup.actuator
     start = setup.initial_state
     target = setup.target
@@ -118,9 +118,20 @@ def prepare(scenario: Scenario) -> PreparedCase:
                         target)
 
 
+def flat_fields(values: tuple) -> list[float]:
+    """The numbers of a NamedTuple in field order, nested tuples (a law's stages) flattened."""
+    flat: list[float] = []
+    for value in values:
+        if isinstance(value, tuple):
+            flat += flat_fields(value)
+        else:
+            flat.append(float(value))
+    return flat
+
+
 def _table(rows: Sequence[tuple]) -> np.ndarray:
     """NamedTuples of numbers (bools, ints, floats) as a 2-D float array, fields in order."""
-    return np.array([[float(value) for value in row] for row in rows], dtype=float).reshape(len(rows), -1)
+    return np.array([flat_fields(row) for row in rows], dtype=float).reshape(len(rows), -1)
 
 
 def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:

@@ -36,10 +36,16 @@ _TOOLS = {
 SIMULATE_FLAGS = {
     "--controller": "controller", "--from-res-u": "from_res_u_ohm", "--to-res-u": "to_res_u_ohm",
     "--quadrant": "quadrant", "--to-quadrant": "to_quadrant", "--maneuver-time": "maneuver_time_s",
-    "--duration": "duration_s", "--initial-offset": "initial_offset_m", "--poles": "poles_per_s",
+    "--duration": "duration_s", "--initial-offset": "initial_offset_m",
+    "--initial-velocity": "initial_velocity_m_s", "--poles": "poles_per_s", "--linear-gain": "linear_gain",
     "--k1": "k1_per_s", "--k2": "k2_per_s2", "--actuator": "actuator", "--control-period": "control_period_s",
     "--mass": "tether.subsatellite_mass_kg", "--max-current": "tether.max_current_a",
+    "--schedule-margin": "schedule_margin",
 }
+#: ``edt attraction`` scenario flags (the map's own flags are its parser's).
+ATTRACTION_FLAGS = {"--linear-gain": "linear_gain", "--poles": "poles_per_s",
+                    "--mass": "tether.subsatellite_mass_kg", "--max-current": "tether.max_current_a",
+                    "--duration": "duration_s", "--actuator": "actuator", "--control-period": "control_period_s"}
 #: Exit statuses of every ``edt`` command (docs/cli.md).
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
@@ -320,6 +326,44 @@ def _print_run(summary: dict[str, Any], setup: Any) -> None:
     print(f"  {summary['steps']} control steps in {summary['wall_time_s']:.3f} s wall time")
 
 
+def _attraction(args: argparse.Namespace) -> int:
+    from edt_tether.analysis.attraction import MapRequest, compute_maps, write_outputs
+    from edt_tether.batch import prepare
+
+    if args.res_u is None or args.quadrant is None:
+        raise ParameterError("arguments --res-u and --quadrant are required")
+    base = {}
+    for flag, key in ATTRACTION_FLAGS.items():
+        dest = flag.lstrip("-").replace("-", "_")
+        if hasattr(args, dest):
+            value = getattr(args, dest)
+            base[key] = list(value) if isinstance(value, (list, tuple)) else value
+    gain = base.pop("linear_gain", "poles")
+    request = MapRequest(args.res_u, args.quadrant, gain, args.plane, args.extent, args.resolution, base)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError(f"argument --out: cannot create {out}: {error.strerror or error}") from None
+    from edt_tether.scenario import Scenario
+
+    try:
+        prepare(Scenario.from_dict(request.base_scenario()))  # no equilibrium: one line, before any cell
+    except ParameterError as error:
+        raise ParameterError(_named(str(error), {"from_res_u_ohm": "--res-u", "to_res_u_ohm": "--res-u",
+                                                 "quadrant": "--quadrant"}, None)) from None
+    (attraction,) = compute_maps([request])
+    summary = write_outputs(attraction, out)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"linear law ({gain} gain) about Res_u = {args.res_u:g} ohm, quadrant {args.quadrant}, "
+              f"{args.plane} plane: {summary['cells']} cells, {summary['settled_fraction']:.1%} settled, "
+              f"largest settled radius {summary['largest_settled_radius_m']:.4g} m")
+        print(f"wrote {out / 'attraction.png'}, {out / 'cells.parquet'}, {out / 'attraction.json'}")
+    return EXIT_OK
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from edt_tether.analysis.reproduce import reproduce
 
@@ -337,6 +381,9 @@ _FLAG_TEXT = {
     "--to-quadrant": ("Q", "target quadrant if different (cross-quadrant maneuver)"),
     "--maneuver-time": ("S", "duration of x_Ad(t); without --duration the run lasts it + 30000 s"),
     "--duration": ("S", "simulated time"), "--initial-offset": (("DX", "DY"), "offset from the start"),
+    "--initial-velocity": (("DXDOT", "DYDOT"), "rates of A at t = 0"),
+    "--linear-gain": ("GAIN", "gain of the linear laws"),
+    "--schedule-margin": ("F", "scheduled: fraction of a stage's verified entry ball"),
     "--poles": ("P", "closed-loop poles of the linear law"), "--k1": ("K1", "K1 of Eq. (32)"),
     "--k2": ("K2", "K2 of Eq. (32)"), "--actuator": ("KIND", "actuator model"),
     "--control-period": ("S", "control period"), "--mass": ("KG", "subsatellite mass m_A"),
@@ -359,6 +406,16 @@ def add_scenario_flags(parser: argparse.ArgumentParser, flags: dict[str, str]) -
         else:
             parser.add_argument(flag, type=setting_type(key), metavar=metavar, default=argparse.SUPPRESS,
                                 help=help_text)
+
+
+def _resolution(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer in [2, 201], got {text}") from None
+    if not 2 <= value <= 201:
+        raise argparse.ArgumentTypeError(f"must be an integer in [2, 201], got {text}")
+    return value
 
 
 def _allowed(key: str) -> str:
@@ -390,6 +447,24 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--csv", metavar="FILE", help="write the sampled trajectory as CSV")
     sim.add_argument("--summary", metavar="FILE", help="also write the JSON summary to FILE")
     sim.set_defaults(handler=_simulate)
+
+    att = sub.add_parser("attraction", help="domain-of-attraction map of the linear law about an equilibrium",
+                         description="Runs the linear law from every cell of a grid of initial offsets "
+                         "(a campaign) and writes attraction.png, cells.parquet and attraction.json.")
+    att.add_argument("--res-u", type=setting_type("from_res_u_ohm"), default=None, metavar="OHM",
+                     help=f"Res_u of the equilibrium (required; {_allowed('from_res_u_ohm')})")
+    att.add_argument("--quadrant", type=setting_type("quadrant"), default=None, metavar="Q",
+                     help=f"quadrant of the equilibrium (required; {_allowed('quadrant')})")
+    att.add_argument("--plane", choices=("xy", "y-ydot", "x-xdot"), default="xy",
+                     help="the plane of initial conditions (default xy; rate axes span +-extent*w m/s)")
+    att.add_argument("--extent", type=finite_number("extent", positive=True, unit="m"), default=1000.0,
+                     metavar="M", help="half-width of the map (m; default 1000)")
+    att.add_argument("--resolution", type=_resolution, default=21, metavar="N",
+                     help="cells per axis (an integer in [2, 201]; default 21)")
+    att.add_argument("--out", required=True, metavar="DIR")
+    att.add_argument("--json", action="store_true", help="print attraction.json")
+    add_scenario_flags(att, ATTRACTION_FLAGS)
+    att.set_defaults(handler=_attraction)
 
     rep = sub.add_parser("reproduce", help="the paper's figures and a claim-by-claim report")
     rep.add_argument("--out", required=True, metavar="DIR")

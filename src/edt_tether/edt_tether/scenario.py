@@ -18,8 +18,9 @@ from edt_tether.control.feedback_linearization import (
     FeedbackLinearizationController,
 )
 from edt_tether.control.hybrid import DEFAULT_SWITCH_RADIUS_M, HybridController
-from edt_tether.control.linear import PAPER_POLES_PER_S, LinearController, validate_poles
+from edt_tether.control.linear import PAPER_POLES_PER_S, LinearController, placed_gain, validate_poles
 from edt_tether.control.reference import QuinticReference
+from edt_tether.control.scheduled import DEFAULT_SCHEDULE_MARGIN, ScheduledController, schedule_for
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
 from edt_tether.model.errors import ParameterError
@@ -50,11 +51,14 @@ class Scenario:
     maneuver_time_s: float = 30000.0
     duration_s: float = 60000.0
     initial_offset_m: tuple[float, float] = (0.0, 0.0)
+    initial_velocity_m_s: tuple[float, float] = (0.0, 0.0)
     poles_per_s: tuple[float, ...] = PAPER_POLES_PER_S
+    linear_gain: str = "poles"
     k1_per_s: float = DEFAULT_K1_PER_S
     k2_per_s2: float = DEFAULT_K2_PER_S2
     implicit_fl: bool = True
     switch_radius_m: float = DEFAULT_SWITCH_RADIUS_M
+    schedule_margin: float = DEFAULT_SCHEDULE_MARGIN
     actuator: str = "ideal"
     potentiometer: PotentiometerConfig = field(default_factory=PotentiometerConfig)
     control_period_s: float = 10.0
@@ -146,9 +150,28 @@ class ScenarioSetup:
 
 
 def initial_state(scenario: Scenario, start: Equilibrium) -> tuple[float, float, float, float]:
-    """Z_0: the start equilibrium moved by ``initial_offset_m`` (at rest)."""
+    """Z_0: the start equilibrium moved by ``initial_offset_m`` with the rates ``initial_velocity_m_s``."""
     dx, dy = scenario.initial_offset_m
-    return (start.x_m + dx, 0.0, start.y_m + dy, 0.0)
+    dx_dot, dy_dot = scenario.initial_velocity_m_s
+    return (start.x_m + dx, dx_dot, start.y_m + dy, dy_dot)
+
+
+def linear_gain(scenario: Scenario, equilibrium: Equilibrium) -> tuple[float, float, float, float]:
+    """The gain K of the linear law about ``equilibrium`` that ``scenario.linear_gain`` names:
+    placed at ``poles_per_s`` (``poles``) or the LQR design of :mod:`edt_tether.control.design`."""
+    if scenario.linear_gain == "designed":
+        from edt_tether.control.design import designed_gain
+
+        return designed_gain(equilibrium)
+    return placed_gain(equilibrium, tuple(complex(p) for p in scenario.poles_per_s))
+
+
+def linear_controller(scenario: Scenario, equilibrium: Equilibrium) -> LinearController:
+    """The linear law about ``equilibrium`` with the scenario's gain and current limit."""
+    limit_a = scenario.tether.current_limit_a
+    if scenario.linear_gain == "designed":
+        return LinearController(equilibrium, gain=linear_gain(scenario, equilibrium), max_current_a=limit_a)
+    return LinearController(equilibrium, scenario.poles_per_s, max_current_a=limit_a)
 
 
 def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
@@ -158,11 +181,21 @@ def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
 
     The reference x_Ad(t) runs from ``reference_start_m`` (default: the start equilibrium's
     x_A) to the target's; a maneuver begun away from an equilibrium (a new goal mid-flight)
-    starts it where A is, so that the law does not first chase a distant reference.
+    starts it where A is, so that the law does not first chase a distant reference. The
+    scheduled law's chain starts at the start equilibrium's law whatever ``start_time_s``:
+    it has no reference in time, and it moves on to the next stage as soon as A is in its
+    entry ball.
+
+    Raises
+    ------
+    ParameterError
+        The scheduled law: no verified schedule (:func:`edt_tether.control.scheduled.schedule_for`).
     """
     limit_a = scenario.tether.current_limit_a
     if scenario.controller == "linear":
-        return LinearController(target, scenario.poles_per_s, max_current_a=limit_a)
+        return linear_controller(scenario, target)
+    if scenario.controller == "scheduled":
+        return ScheduledController(model, schedule_for(scenario, start, target), max_current_a=limit_a)
     reference = QuinticReference(start.x_m if reference_start_m is None else reference_start_m,
                                  target.x_m, scenario.maneuver_time_s, start_time_s)
     nonlinear = FeedbackLinearizationController(model, reference, scenario.k1_per_s,
@@ -170,7 +203,7 @@ def build_controller(scenario: Scenario, model: TetherModel, start: Equilibrium,
                                                 start.res_u_ohm, max_current_a=limit_a)
     if scenario.controller == "fl":
         return nonlinear
-    return HybridController(nonlinear, LinearController(target, scenario.poles_per_s, max_current_a=limit_a),
+    return HybridController(nonlinear, linear_controller(scenario, target),
                             reference.end_time_s, model.orbital_rate_rad_s,
                             scenario.switch_radius_m)
 

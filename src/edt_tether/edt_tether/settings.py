@@ -227,8 +227,9 @@ POTENTIOMETER: tuple[Setting, ...] = (
 
 #: Every scenario key but the nested ones (see :data:`SCENARIO`).
 RUN: tuple[Setting, ...] = (
-    Setting("controller", str, "control law: linear (Sec. IV), fl (Sec. V) or hybrid (FL, then linear)",
-            choices=("linear", "fl", "hybrid")),
+    Setting("controller", str, "control law: linear (Sec. IV), fl (Sec. V), hybrid (FL, then linear) or "
+            "scheduled (a chain of linear laws along the equilibrium family)",
+            choices=("linear", "fl", "hybrid", "scheduled")),
     Setting("from_res_u_ohm", float, "Res_u of the start equilibrium", "ohm", 0.0, 1.0e5),
     Setting("to_res_u_ohm", float, "Res_u of the target equilibrium", "ohm", 0.0, 1.0e5),
     Setting("quadrant", int, "quadrant of the start equilibrium", choices=(3, 4)),
@@ -237,12 +238,18 @@ RUN: tuple[Setting, ...] = (
     Setting("duration_s", float, "simulated time of the run", "s", 1.0e-3, 1.0e9),
     Setting("initial_offset_m", list, "offset (dx, dy) of A from the start equilibrium", "m", -1.0e6, 1.0e6,
             length=2),
+    Setting("initial_velocity_m_s", list, "rate offset (dx_dot, dy_dot) of A at t = 0 (the start "
+            "equilibrium is at rest)", "m/s", -100.0, 100.0, length=2),
     Setting("poles_per_s", list, "closed-loop poles of the linear law (distinct)", "1/s", -10.0, 0.0,
             high_open=True, length=4),
+    Setting("linear_gain", str, "gain of every linear law (linear, hybrid, scheduled): poles = placed at "
+            "poles_per_s (the paper's), designed = LQR of docs/control.md", choices=("poles", "designed")),
     Setting("k1_per_s", float, "K1 of Eq. (32)", "1/s", 0.0, 1.0e3, low_open=True),
     Setting("k2_per_s2", float, "K2 of Eq. (32)", "1/s^2", 0.0, 1.0e3, low_open=True),
     Setting("implicit_fl", bool, "solve Eq. (33) exactly (else: the previous step's alpha and R_t)"),
     Setting("switch_radius_m", float, "hybrid: radius of the switching ball", "m", 0.0, 1.0e7, low_open=True),
+    Setting("schedule_margin", float, "scheduled: the law switches to the next stage inside this fraction "
+            "of the ball its attraction probe verified", "", 0.0, 1.0, low_open=True),
     Setting("actuator", str, "ideal: range [0, inf), no lag, rate limit or quantization (the paper); "
             "potentiometer: the potentiometer.* limits", choices=("ideal", "potentiometer")),
     Setting("control_period_s", float, "sim time between control steps (the zero-order hold)", "s",

@@ -66,7 +66,7 @@ class FeedbackLinearizationController:
             reference.start_m if quintic else math.nan, reference.end_m if quintic else math.nan,
             reference.duration_s if quintic else math.nan, reference.start_time_s if quintic else math.nan,
             k1_per_s, k2_per_s2, bool(implicit), math.inf, max_current_a)
-        self.state = kernels.LawState(initial_res_u_ohm, math.pi, math.nan)
+        self.state = kernels.LawState(initial_res_u_ohm, math.pi, math.nan, 0)
 
     @property
     def previous_res_u_ohm(self) -> float:

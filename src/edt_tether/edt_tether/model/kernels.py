@@ -43,6 +43,11 @@ NON_FINITE_RESULT = 6
 LAW_LINEAR = 1
 LAW_FL = 2
 LAW_HYBRID = 3
+LAW_SCHEDULED = 4
+
+#: Most stages of a scheduled law: :attr:`LawSettings.stages` holds exactly this many (the
+#: compiled kernels take one type of law for every case; the unused stages are NaN).
+MAX_STAGES = 16
 
 #: Res_u commanded when the law needs a tension the resistor cannot make (T <= 0): the
 #: largest resistance, i.e. the least tether force.
@@ -85,11 +90,36 @@ class PotentiometerSettings(NamedTuple):
     quantization_ohm: float
 
 
+class StageSettings(NamedTuple):
+    """One linear law of a scheduled maneuver, and the ball in which the law switches to it."""
+
+    x_m: float
+    """The stage's equilibrium (m) and total resistance Res* (ohm)."""
+    y_m: float
+    res_total_ohm: float
+    gain_x: float
+    gain_x_dot: float
+    gain_y: float
+    gain_y_dot: float
+    entry_x_m: float
+    """Centre (m) of the entry ball: the law switches to this stage once
+    |p_A - entry| + |v_A| / w <= entry_radius_m (see :func:`in_entry_ball`)."""
+    entry_y_m: float
+    entry_radius_m: float
+
+
+#: Fields of a :class:`StageSettings` (a law's table row holds MAX_STAGES of them).
+STAGE_FIELDS = 10
+#: The stages of every law that is not scheduled.
+NO_STAGES = (StageSettings(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
+                           math.nan, math.nan),) * MAX_STAGES
+
+
 class LawSettings(NamedTuple):
     """Everything a control law needs that does not change during a maneuver."""
 
     law: int
-    """LAW_LINEAR, LAW_FL or LAW_HYBRID."""
+    """LAW_LINEAR, LAW_FL, LAW_HYBRID or LAW_SCHEDULED."""
     gain_x: float
     gain_x_dot: float
     gain_y: float
@@ -107,6 +137,10 @@ class LawSettings(NamedTuple):
     switch_radius_m: float
     max_current_a: float
     """Current limit |I| <= max_current_a (inf: none)."""
+    stage_count: int = 0
+    """Scheduled: stages in use, 1 .. MAX_STAGES (the last is the target's law)."""
+    stages: tuple[StageSettings, ...] = NO_STAGES
+    """Scheduled: exactly MAX_STAGES stages, the first ``stage_count`` in use."""
 
 
 class LawState(NamedTuple):
@@ -117,7 +151,9 @@ class LawState(NamedTuple):
     alpha_guess_rad: float
     """Warm start of the explicit FL variant's arc solve (the implicit law is history-free)."""
     switch_time_s: float
-    """Hybrid: time of the hand-over to the linear law (NaN: not yet)."""
+    """Hybrid: time of the hand-over to the linear law; scheduled: to the last stage (NaN: not yet)."""
+    stage_index: int = 0
+    """Scheduled: the stage whose law is in use."""
 
 
 class LawOutput(NamedTuple):
@@ -491,7 +527,7 @@ def fl_command(c: ModelConstants, law: LawSettings, state: LawState, ref_x_m: fl
         return LawOutput(OPEN_CIRCUIT_RES_U_OHM, 2, ref_x_m, ref_x_dot_m_s, False, False, OK, 0.0), state
     res_u, limited = limit_current(c, law, x_m, y_m, abs(emf_v(c, x_m, y_m)) / current - c.res_i_ohm)
     return (LawOutput(res_u, 2, ref_x_m, ref_x_dot_m_s, True, limited, OK, 0.0),
-            LawState(res_u, alpha, state.switch_time_s))
+            LawState(res_u, alpha, state.switch_time_s, state.stage_index))
 
 
 def in_switch_ball(c: ModelConstants, law: LawSettings, x_m: float, x_dot_m_s: float, y_m: float,
@@ -503,21 +539,56 @@ def in_switch_ball(c: ModelConstants, law: LawSettings, x_m: float, x_dot_m_s: f
     return measure <= 1.0
 
 
+def in_entry_ball(c: ModelConstants, stage: StageSettings, x_m: float, x_dot_m_s: float, y_m: float,
+                  y_dot_m_s: float) -> bool:
+    """Scheduled hand-over test: |p_A - entry| + |v_A| / w <= entry_radius_m."""
+    dx = x_m - stage.entry_x_m
+    dy = y_m - stage.entry_y_m
+    measure = (math.sqrt(dx * dx + dy * dy)
+               + math.sqrt(x_dot_m_s * x_dot_m_s + y_dot_m_s * y_dot_m_s) / c.omega_rad_s)
+    return measure <= stage.entry_radius_m
+
+
+def scheduled_command(c: ModelConstants, law: LawSettings, state: LawState, time_s: float, x_m: float,
+                      x_dot_m_s: float, y_m: float, y_dot_m_s: float) -> tuple[LawOutput, LawState]:
+    """The stage law in use, after moving on (latched) to every next stage whose entry ball holds Z.
+
+    Stage k's law is Res = Res*_k - K_k (Z - Z*_k) (Sec. IV, Eq. 29, about the k-th equilibrium
+    of the family), in mode 1; the state's ``switch_time_s`` is when the last stage took over.
+    """
+    index = state.stage_index
+    while index + 1 < law.stage_count and in_entry_ball(c, law.stages[index + 1], x_m, x_dot_m_s, y_m,
+                                                          y_dot_m_s):
+        index += 1
+    switch_time = state.switch_time_s
+    if index != state.stage_index and index == law.stage_count - 1:
+        switch_time = time_s
+    stage = law.stages[index]
+    delta_res = -(stage.gain_x * (x_m - stage.x_m) + stage.gain_x_dot * x_dot_m_s
+                  + stage.gain_y * (y_m - stage.y_m) + stage.gain_y_dot * y_dot_m_s)
+    res_u, limited = limit_current(c, law, x_m, y_m, stage.res_total_ohm + delta_res - c.res_i_ohm)
+    return (LawOutput(res_u, 1, stage.x_m, 0.0, True, limited, OK, 0.0),
+            LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time, index))
+
+
 def law_command(c: ModelConstants, law: LawSettings, state: LawState, time_s: float, x_m: float,
                 x_dot_m_s: float, y_m: float, y_dot_m_s: float) -> tuple[LawOutput, LawState]:
     """The command of ``law`` at (t, Z) and the law's new state.
 
     Hybrid: feedback linearization until the reference has ended and Z is in the switching
-    ball, then (latched) the linear law about the target, in mode 3.
+    ball, then (latched) the linear law about the target, in mode 3. Scheduled: the chain of
+    linear laws of :func:`scheduled_command`.
     """
     if law.law == LAW_LINEAR:
         return linear_command(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s, 1), state
+    if law.law == LAW_SCHEDULED:
+        return scheduled_command(c, law, state, time_s, x_m, x_dot_m_s, y_m, y_dot_m_s)
     if law.law == LAW_HYBRID:
         switch_time = state.switch_time_s
         if (math.isnan(switch_time) and time_s >= law.ref_start_time_s + law.ref_duration_s
                 and in_switch_ball(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s)):
             switch_time = time_s
-            state = LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time)
+            state = LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time, state.stage_index)
         if not math.isnan(switch_time):
             return linear_command(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s, 3), state
     ref_x, ref_xd, ref_xdd = quintic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s,
@@ -692,15 +763,35 @@ def constants_from_row(row) -> ModelConstants:
                           row[9], row[10], row[11])
 
 
+def stage_from_row(row, start: int) -> StageSettings:
+    """:class:`StageSettings` from STAGE_FIELDS floats of a row, from index ``start``."""
+    return StageSettings(row[start], row[start + 1], row[start + 2], row[start + 3], row[start + 4],
+                         row[start + 5], row[start + 6], row[start + 7], row[start + 8], row[start + 9])
+
+
+def stages_from_row(row, start: int) -> tuple[StageSettings, ...]:
+    """The MAX_STAGES stages of a law's row, from index ``start`` (a tuple numba can type)."""
+    n = STAGE_FIELDS
+    return (stage_from_row(row, start), stage_from_row(row, start + n), stage_from_row(row, start + 2 * n),
+            stage_from_row(row, start + 3 * n), stage_from_row(row, start + 4 * n),
+            stage_from_row(row, start + 5 * n), stage_from_row(row, start + 6 * n),
+            stage_from_row(row, start + 7 * n), stage_from_row(row, start + 8 * n),
+            stage_from_row(row, start + 9 * n), stage_from_row(row, start + 10 * n),
+            stage_from_row(row, start + 11 * n), stage_from_row(row, start + 12 * n),
+            stage_from_row(row, start + 13 * n), stage_from_row(row, start + 14 * n),
+            stage_from_row(row, start + 15 * n))
+
+
 def law_from_row(row) -> LawSettings:
-    """:class:`LawSettings` from a row of floats."""
+    """:class:`LawSettings` from a row of floats (the stages flattened after the scalars)."""
     return LawSettings(int(row[0]), row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8],
-                       row[9], row[10], row[11], row[12], row[13], row[14] != 0.0, row[15], row[16])
+                       row[9], row[10], row[11], row[12], row[13], row[14] != 0.0, row[15], row[16],
+                       int(row[17]), stages_from_row(row, 18))
 
 
 def law_state_from_row(row) -> LawState:
     """:class:`LawState` from a row of floats."""
-    return LawState(row[0], row[1], row[2])
+    return LawState(row[0], row[1], row[2], int(row[3]))
 
 
 def potentiometer_from_row(row) -> PotentiometerSettings:
