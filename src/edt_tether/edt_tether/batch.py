@@ -98,7 +98,13 @@ def prepare(scenario: Scenario) -> PreparedCase:
     ParameterError
         If the scenario has no start or target equilibrium (as ``edt simulate`` does).
     """
-    setup = _build(scenario)
+    return prepare_setup(_build(scenario))
+
+
+def prepare_setup(setup: ScenarioSetup,
+                  potentiometer: kernels.PotentiometerSettings | None = None) -> PreparedCase:
+    """The kernel inputs of a built setup; ``potentiometer`` replaces its actuator's settings."""
+    scenario = setup.scenario
     controller = setup.controller
     law = controller.law
     law_state = getattr(controller, "state", None)
@@ -110,11 +116,13 @@ def prepare(scenario: Scenario) -> PreparedCase:
     start = setup.initial_state
     target = setup.target
     plan = kernels.CasePlan(
-        start[0], start[1], start[2], start[3], actuator.wiper_ohm, scenario.step_count,
+        start[0], start[1], start[2], start[3],
+        actuator.wiper_ohm if potentiometer is None else setup.start.res_u_ohm, scenario.step_count,
         scenario.control_period_s, scenario.substep_s, target.x_m, target.y_m,
         divergence_limit_m(start, target.x_m, target.y_m, scenario.divergence_error_m),
         window_start_s(scenario.controller, scenario.maneuver_time_s))
-    return PreparedCase(setup.model.constants, law, law_state, actuator.config.settings(), plan, scenario,
+    return PreparedCase(setup.model.constants, law, law_state,
+                        actuator.config.settings() if potentiometer is None else potentiometer, plan, scenario,
                         target)
 
 
@@ -144,6 +152,31 @@ def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     run_table = compiled_kernels().run_table if compiled else kernels.run_table
     run_table(*tables, out)
     return out
+
+
+def run_recorded(cases: Sequence[PreparedCase], compiled: bool = True) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Every case's outcome row and its samples (rows of ``kernels.SAMPLE_COLUMNS``, one per
+    control instant), from :func:`edt_tether.model.kernels.run_table_recorded`.
+
+    Cases are run in groups of equal step count, so a long run does not size every case's buffer.
+    """
+    out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
+    samples: list[np.ndarray] = [np.empty((0, kernels.SAMPLE_COLUMNS))] * len(cases)
+    run_table = compiled_kernels().run_table_recorded if compiled else kernels.run_table_recorded
+    groups: dict[int, list[int]] = {}
+    for index, case in enumerate(cases):
+        groups.setdefault(case.plan.steps, []).append(index)
+    for steps, indices in groups.items():
+        chosen = [cases[i] for i in indices]
+        tables = [_table([getattr(case, name) for case in chosen])
+                  for name in ("constants", "law", "law_state", "potentiometer", "plan")]
+        rows = np.empty((len(chosen), kernels.OUTCOME_COLUMNS))
+        buffer = np.full((len(chosen), steps + 1, kernels.SAMPLE_COLUMNS), math.nan)
+        run_table(*tables, rows, buffer)
+        for position, index in enumerate(indices):
+            out[index] = rows[position]
+            samples[index] = buffer[position, :int(rows[position, 0])].copy()
+    return out, samples
 
 
 @dataclass(frozen=True)
@@ -219,3 +252,26 @@ def simulate_many(scenarios: Sequence[Scenario], compiled: bool = True) -> list[
         else:
             summaries.append(summary(case, next(rows), per_case_s))
     return summaries
+
+
+def simulation_result(setup: ScenarioSetup, case: PreparedCase, row: np.ndarray, samples: np.ndarray,
+                      wall_time_s: float = math.nan) -> Any:
+    """The :class:`~edt_tether.simulation.SimulationResult` a recorded case stands for: its samples,
+    failure sentence, infeasible count and hand-over time from the kernel (``setup``'s own
+    controller and actuator have not run)."""
+    from edt_tether.control.base import ControlOutput
+    from edt_tether.simulation import SimulationResult
+
+    outcome = Outcome.from_row(row)
+    result = SimulationResult(setup)
+    for sample in samples:
+        command = ControlOutput(float(sample[5]), int(sample[8]), float(sample[7]), 0.0, bool(sample[9]),
+                                bool(sample[10]))
+        result.record(float(sample[0]), (float(sample[1]), float(sample[2]), float(sample[3]),
+                                         float(sample[4])), command, float(sample[6]))
+    result.failure = failure_sentence(case, outcome)
+    result.infeasible_command_count = outcome.infeasible_count
+    switch = outcome.switch_time_s
+    result.hybrid_switch_time_s = None if math.isnan(switch) else switch
+    result.wall_time_s = wall_time_s
+    return result

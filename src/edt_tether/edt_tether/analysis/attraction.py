@@ -176,7 +176,8 @@ def from_columns(request: MapRequest, columns: dict[str, list[Any]]) -> Attracti
     axes, _, _ = PLANES[request.plane]
     return AttractionMap(request, omega, np.asarray(columns[axes[0]], dtype=float),
                          np.asarray(columns[axes[1]], dtype=float), np.array([v.settled for v in verdicts]),
-                         [v.kind for v in verdicts], [v.sentence for v in verdicts], list(columns["scenario"]))
+                         [v.kind for v in verdicts], [v.sentence for v in verdicts],
+                         list(columns["scenario"]))
 
 
 def compute_maps(requests: Sequence[MapRequest], client: Any = None) -> list[AttractionMap]:

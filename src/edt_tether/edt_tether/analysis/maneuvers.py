@@ -1,8 +1,9 @@
 """Closed-loop runs behind the paper's Figs. 5, 6 and 8-10, and their sensitivity studies.
 
-Every run goes through the core's :func:`edt_tether.simulation.simulate`. The analysis runs
-hundreds of scenarios that share a handful of equilibria, and :func:`edt_tether.scenario.build`
-searches the equilibria again for every scenario (about 1 s per build), so
+Every run goes through the campaign engine's batch kernel (:func:`edt_tether.batch.run_recorded`:
+the compiled kernels of ``simulate()``, samples recorded), many at a time; only runs with a
+reference the kernels do not have (the cubic x_Ad) go through :func:`edt_tether.simulation.simulate`.
+The analysis runs hundreds of scenarios that share a handful of equilibria, so
 :class:`ScenarioRunner` caches the equilibria and assembles the
 :class:`~edt_tether.scenario.ScenarioSetup` from the core's own pieces
 (:func:`~edt_tether.scenario.build_controller`, the ideal potentiometer).
@@ -11,7 +12,8 @@ searches the equilibria again for every scenario (about 1 s per build), so
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +22,7 @@ import numpy as np
 from edt_tether.actuator import ActuatorOutput, Potentiometer, PotentiometerConfig
 from edt_tether.control.feedback_linearization import FeedbackLinearizationController
 from edt_tether.control.reference import QuinticReference, ReferencePoint
+from edt_tether.model import kernels
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
 from edt_tether.model.errors import ParameterError
@@ -64,6 +67,23 @@ class CubicReference:
             span * 6.0 * tau * (1.0 - tau) / self.duration_s,
             span * 6.0 * (1.0 - 2.0 * tau) / self.duration_s**2 if inside else 0.0,
         )
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """One run for :meth:`ScenarioRunner.run_many`."""
+
+    label: str
+    scenario: Scenario
+    reference: ReferenceFactory | None = None
+    """Replaces the quintic x_Ad of the FL law (FL scenarios only)."""
+    pass_through: bool = False
+    """Apply every command unchanged (:class:`PassThroughActuator`), Res_u < 0 included."""
+
+
+#: The kernels' potentiometer of :class:`PassThroughActuator`: no range, rate limit, lag or steps.
+#: (The wiper moves by command - wiper, so a command can come out an ulp from the scalar path's.)
+PASS_THROUGH_SETTINGS = kernels.PotentiometerSettings(-math.inf, math.inf, math.inf, 0.0, 0.0)
 
 
 class PassThroughActuator:
@@ -210,20 +230,53 @@ class ScenarioRunner:
 
     def run(self, label: str, scenario: Scenario, reference: ReferenceFactory | None = None,
             actuator: Any = None, keep: bool = False) -> Run:
-        """Simulate ``scenario``; a run kept earlier (``keep=True``) with the same scenario and
-        reference is returned again under the new label instead of being repeated. Runs with a
-        replaced actuator are never shared."""
-        if reference is QuinticReference and scenario.controller == "fl":
-            reference = None  # the core's own x_Ad: the same controller as build_controller's
-        key = (scenario, reference) if actuator is None else None
-        if key is not None and key in self._kept:
-            kept = self._kept[key]
-            return Run(label, kept.result, kept.metrics)
-        result = simulate(self.setup(scenario, reference, actuator))
-        run = Run(label, result, run_metrics(result))
-        if keep and key is not None:
-            self._kept[key] = run
-        return run
+        """One run of :meth:`run_many`."""
+        return self.run_many([RunRequest(label, scenario, reference, actuator is not None)], keep)[0]
+
+    def run_many(self, requests: Sequence[RunRequest], keep: bool = False) -> list[Run]:
+        """Every request's run, on the batch engine (compiled kernels, samples recorded).
+
+        A run kept earlier (``keep=True``) with the same scenario and reference is returned again
+        under the new label instead of being repeated; pass-through runs are never shared. A
+        custom reference (not the kernels' quintic) runs through :func:`simulate`.
+        """
+        from edt_tether import batch
+
+        runs: list[Run | None] = [None] * len(requests)
+        pending: list[tuple[int, ScenarioSetup, Any]] = []
+        for index, request in enumerate(requests):
+            reference = request.reference
+            if reference is QuinticReference and request.scenario.controller == "fl":
+                reference = None  # the core's own x_Ad: the same controller as build_controller's
+            key = None if request.pass_through else (request.scenario, reference)
+            if key is not None and key in self._kept:
+                kept = self._kept[key]
+                runs[index] = Run(request.label, kept.result, kept.metrics)
+                continue
+            actuator = PassThroughActuator() if request.pass_through else None
+            setup = self.setup(request.scenario, reference, actuator)
+            if reference is not None:
+                result = simulate(setup)
+                runs[index] = Run(request.label, result, run_metrics(result))
+            else:
+                pot = PASS_THROUGH_SETTINGS if request.pass_through else None
+                pending.append((index, setup, batch.prepare_setup(setup, pot)))
+            if keep and key is not None and runs[index] is not None:
+                self._kept[key] = runs[index]
+        if pending:
+            started = time.perf_counter()
+            rows, samples = batch.run_recorded([case for _, _, case in pending])
+            per_case_s = (time.perf_counter() - started) / len(pending)
+            for (index, setup, case), row, sample in zip(pending, rows, samples, strict=True):
+                result = batch.simulation_result(setup, case, row, sample, per_case_s)
+                if requests[index].pass_through:
+                    result.infeasible_command_count = int(np.sum(sample[:, 5] < 0.0))
+                run = Run(requests[index].label, result, run_metrics(result))
+                runs[index] = run
+                key = (requests[index].scenario, None)
+                if keep and not requests[index].pass_through:
+                    self._kept.setdefault(key, run)
+        return [run for run in runs if run is not None]
 
 
 def double_pole_gains(pole_per_s: float) -> tuple[float, float]:
@@ -295,25 +348,26 @@ FIG6_VARIANTS = ((4, 10.0), (3, 10.0), (4, 1.0))
 
 def run_paper_maneuvers(runner: ScenarioRunner, quick: bool, tick: Callable[[], None]) -> ManeuverResults:
     """Figs. 5, 6, 8-10, the explicit-law, cross-quadrant, first-term-EMF and hybrid runs."""
-    fig6_duration_s = 20000.0 if quick else 60000.0
-
-    def run(label: str, scenario: Scenario) -> Run:
-        outcome = runner.run(label, scenario, keep=True)
-        tick()
-        return outcome
-
-    fig5 = run("Fig. 5: linear 10 -> 50 ohm, q4", fig5_scenario())
-    fig6 = [run(f"q{q}, {period:g} s control period", fig6_scenario(q, period, duration_s=fig6_duration_s))
-            for q, period in FIG6_VARIANTS]
-    fl = {key: run(key, fl_scenario(maneuver)) for key, maneuver in FL_FIGURES.items()}
-    explicit = run("Fig. 8, previous-step Eq. (33)", fl_scenario(FL_FIGURES["fig8"], implicit_fl=False))
-    cross = [run("q3 10 ohm -> q4 50 ohm", fl_scenario(FL_FIGURES["fig8"], to_quadrant=4)),
-             run("q4 10 ohm -> q3 50 ohm", fl_scenario(FL_FIGURES["fig8"], quadrant=4, to_quadrant=3))]
+    duration = 20000.0 if quick else 60000.0
+    fl8 = FL_FIGURES["fig8"]
+    requests = [RunRequest("Fig. 5: linear 10 -> 50 ohm, q4", fig5_scenario())]
+    requests += [RunRequest(f"q{q}, {period:g} s control period",
+                            fig6_scenario(q, period, duration_s=duration)) for q, period in FIG6_VARIANTS]
+    requests += [RunRequest(key, fl_scenario(maneuver)) for key, maneuver in FL_FIGURES.items()]
+    requests += [RunRequest("Fig. 8, previous-step Eq. (33)", fl_scenario(fl8, implicit_fl=False)),
+                 RunRequest("q3 10 ohm -> q4 50 ohm", fl_scenario(fl8, to_quadrant=4)),
+                 RunRequest("q4 10 ohm -> q3 50 ohm", fl_scenario(fl8, quadrant=4, to_quadrant=3)),
+                 RunRequest("Fig. 8, hybrid", fl_scenario(fl8, controller="hybrid"))]
     # Only the runs table shows it (the claim uses the equilibrium shift): the quick run skips it.
-    quadratic_off = None if quick else run(
-        "Fig. 8, first EMF term only",
-        fl_scenario(FL_FIGURES["fig8"], tether=TetherParameters(include_quadratic_emf=False)))
-    hybrid = run("Fig. 8, hybrid", fl_scenario(FL_FIGURES["fig8"], controller="hybrid"))
+    if not quick:
+        requests.append(RunRequest("Fig. 8, first EMF term only",
+                                   fl_scenario(fl8, tether=TetherParameters(include_quadratic_emf=False))))
+    runs = runner.run_many(requests, keep=True)
+    for _ in runs:
+        tick()
+    fig5, fig6, fl = runs[0], runs[1:4], dict(zip(FL_FIGURES, runs[4:7], strict=True))
+    explicit, cross, hybrid = runs[7], runs[8:10], runs[10]
+    quadratic_off = None if quick else runs[11]
     return ManeuverResults(fig5, fig6, fl, explicit, cross, quadratic_off, hybrid)
 
 
@@ -348,23 +402,24 @@ def fl_sensitivity(runner: ScenarioRunner, quick: bool,
         the Fig. 8 maneuver (10 -> 50 ohm, q3) for a range of maneuver times.
     """
     poles = sensitivity_poles(quick)
-    gain_rows = []
+    keys, requests = [], []
     for figure, maneuver in FL_FIGURES.items():
         for name, factory in sensitivity_references(quick).items():
             for pole in poles:
                 k1, k2 = double_pole_gains(pole)
-                run = runner.run(figure, fl_scenario(maneuver, k1_per_s=k1, k2_per_s2=k2), factory)
-                gain_rows.append(SensitivityRow(figure, name, pole, maneuver["maneuver_time_s"], run.metrics))
-                tick()
-    trend_rows = []
+                keys.append((figure, name, pole, maneuver["maneuver_time_s"]))
+                requests.append(RunRequest(figure, fl_scenario(maneuver, k1_per_s=k1, k2_per_s2=k2), factory))
+    gain_count = len(requests)
     for name, factory in sensitivity_references(quick).items():
         for maneuver_time_s in trend_maneuver_times(quick):
+            keys.append(("fig8", name, DEFAULT_FL_POLE_PER_S, maneuver_time_s))
             scenario = fl_scenario(FL_FIGURES["fig8"], maneuver_time_s=maneuver_time_s)
-            run = runner.run("trend", scenario, factory)
-            trend_rows.append(SensitivityRow("fig8", name, DEFAULT_FL_POLE_PER_S, maneuver_time_s,
-                                             run.metrics))
-            tick()
-    return gain_rows, trend_rows
+            requests.append(RunRequest("trend", scenario, factory))
+    rows = []
+    for key, run in zip(keys, runner.run_many(requests), strict=True):
+        rows.append(SensitivityRow(*key, run.metrics))
+        tick()
+    return rows[:gain_count], rows[gain_count:]
 
 
 #: Double pole of the core's default gains K1 = 1e-2 1/s, K2 = 2.5e-5 1/s^2.

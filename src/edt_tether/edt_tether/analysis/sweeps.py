@@ -16,8 +16,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from edt_tether.analysis.maneuvers import (
-    PassThroughActuator,
+    Run,
     RunMetrics,
+    RunRequest,
     ScenarioRunner,
     fig5_scenario,
 )
@@ -478,30 +479,35 @@ def phase_portrait(runner: ScenarioRunner, res_u_ohm: float, offsets_m: Sequence
     known = {t.offset_m: t for t in reuse.trajectories if t.never_clamped} if reuse is not None else {}
     base = Scenario(controller="fl", from_res_u_ohm=res_u_ohm, to_res_u_ohm=res_u_ohm, quadrant=quadrant,
                     maneuver_time_s=duration_s, duration_s=duration_s)
+    offsets = [float(offset) for offset in offsets_m]
+    missing = [offset for offset in offsets if offset not in known]
+    runs = dict(zip(missing, runner.run_many(
+        [RunRequest(f"xA{res_u_ohm:g} {offset:+g} m", replace(base, initial_offset_m=(0.0, offset)),
+                    pass_through=not clamped) for offset in missing]), strict=True))
     trajectories = []
-    for offset in offsets_m:
-        if float(offset) in known:
-            trajectories.append(known[float(offset)])
-            if tick is not None:
-                tick()
-            continue
-        scenario = replace(base, initial_offset_m=(0.0, float(offset)))
-        run = runner.run(f"xA{res_u_ohm:g} {offset:+g} m", scenario,
-                         actuator=None if clamped else PassThroughActuator())
-        states = run.states
-        equilibrium = run.result.setup.target
-        x_error_m = float(np.max(np.abs(states[:, 0] - equilibrium.x_m))) if len(states) else math.inf
-        reason = _instability_reason(run.metrics, run.result.authority_lost_count, clamped, x_error_m)
-        res_i = run.result.setup.model.inherent_resistance_ohm
-        never_clamped = bool(len(states) and run.metrics.res_total_commanded_min_ohm >= res_i)
-        trajectories.append(PhaseTrajectory(float(offset), states[:, 2] - equilibrium.y_m, states[:, 3],
-                                             reason == "", reason, never_clamped))
+    for offset in offsets:
+        if offset in known:
+            trajectories.append(known[offset])
+        else:
+            trajectories.append(phase_trajectory(runs[offset], offset, clamped))
         if tick is not None:
             tick()
     equilibrium = runner.equilibrium(res_u_ohm, quadrant, base.tether)
     length = base.tether.tether_length_m
     straight = math.sqrt(max(length**2 - equilibrium.x_m**2, 0.0)) - abs(equilibrium.y_m)
     return PhasePortrait(res_u_ohm, equilibrium, clamped, trajectories, straight)
+
+
+def phase_trajectory(run: Run, offset_m: float, clamped: bool) -> PhaseTrajectory:
+    """One Fig. 7 trajectory from its run."""
+    states = run.states
+    equilibrium = run.result.setup.target
+    x_error_m = float(np.max(np.abs(states[:, 0] - equilibrium.x_m))) if len(states) else math.inf
+    reason = _instability_reason(run.metrics, run.result.authority_lost_count, clamped, x_error_m)
+    res_i = run.result.setup.model.inherent_resistance_ohm
+    never_clamped = bool(len(states) and run.metrics.res_total_commanded_min_ohm >= res_i)
+    return PhaseTrajectory(offset_m, states[:, 2] - equilibrium.y_m, states[:, 3], reason == "", reason,
+                           never_clamped)
 
 
 def _instability_reason(metrics: RunMetrics, authority_lost: int, clamped: bool, x_error_m: float) -> str:
@@ -574,9 +580,10 @@ def pole_search_sets(quick: bool) -> list[tuple[str, tuple[float, ...]]]:
 
 def pole_search(runner: ScenarioRunner, quick: bool, tick: Tick | None = None) -> list[PoleTrial]:
     """Which pole sets make the Fig. 5 maneuver work with Res_u >= 0 throughout."""
+    sets = pole_search_sets(quick)
+    runs = runner.run_many([RunRequest(pattern, fig5_scenario(poles_per_s=poles)) for pattern, poles in sets])
     trials = []
-    for pattern, poles in pole_search_sets(quick):
-        run = runner.run(pattern, fig5_scenario(poles_per_s=poles))
+    for (pattern, poles), run in zip(sets, runs, strict=True):
         trials.append(PoleTrial(pattern, poles, float(run.res_total_commanded_ohm[0]), run.metrics))
         if tick is not None:
             tick()
@@ -613,17 +620,19 @@ def largest_settled_offset(runner: ScenarioRunner, res_u_ohm: float, offsets_m: 
     offset where one sign does not settle. ``feasible`` also requires Res_u >= 0 commanded
     throughout, for that and every smaller offset.
     """
+    ordered = sorted(offsets_m)
+    requests = [RunRequest("attraction", Scenario(
+        controller="linear", from_res_u_ohm=res_u_ohm, to_res_u_ohm=res_u_ohm, quadrant=quadrant,
+        initial_offset_m=(sign * offset, 0.0), duration_s=duration_s, poles_per_s=tuple(poles_per_s)))
+        for offset in ordered for sign in (1.0, -1.0)]
+    runs = runner.run_many(requests)
     settled = feasible = 0.0
     feasible_so_far = True
-    for offset in sorted(offsets_m):
-        metrics = []
-        for sign in (1.0, -1.0):
-            scenario = Scenario(controller="linear", from_res_u_ohm=res_u_ohm, to_res_u_ohm=res_u_ohm,
-                                quadrant=quadrant, initial_offset_m=(sign * offset, 0.0),
-                                duration_s=duration_s, poles_per_s=tuple(poles_per_s))
-            metrics.append(runner.run("attraction", scenario).metrics)
-            if tick is not None:
-                tick()
+    for position, offset in enumerate(ordered):
+        metrics = [run.metrics for run in runs[2 * position: 2 * position + 2]]
+        if tick is not None:
+            tick()
+            tick()
         if not all(m.settled for m in metrics):
             break
         settled = offset

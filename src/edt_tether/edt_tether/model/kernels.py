@@ -708,12 +708,20 @@ class CaseOutcome(NamedTuple):
     switch_time_s: float
 
 
+#: Columns of a recorded sample (:func:`run_case` with ``samples``): t, x, x_dot, y, y_dot, the
+#: commanded and the applied Res_u, x_ref, mode, authority, current limited.
+SAMPLE_COLUMNS = 11
+
+
 def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: PotentiometerSettings,
-             plan: CasePlan) -> CaseOutcome:
-    """One closed-loop run without its samples: the sequence of :func:`edt_tether.simulation.simulate`.
+             plan: CasePlan, samples=None) -> CaseOutcome:
+    """One closed-loop run: the sequence of :func:`edt_tether.simulation.simulate`.
 
     Divergence check, law, potentiometer over one period, sample, RK4 over one period; a
     model event ends the run with its status (the summary's sentence is formatted from it).
+    ``samples``: None (the run keeps only its totals), or an array of at least ``plan.steps + 1``
+    rows of :data:`SAMPLE_COLUMNS` into which row k gets sample k (``totals.samples`` rows are
+    written).
     """
     x, xd, y, yd = plan.x_m, plan.x_dot_m_s, plan.y_m, plan.y_dot_m_s
     wiper = plan.wiper_ohm
@@ -744,6 +752,12 @@ def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: Pote
         rate_limited += 1 if was_rate_limited else 0
         totals = add_sample(totals, c, plan.window_start_s, time_s, x, xd, y, yd, out.res_u_ohm, applied,
                             out.authority, out.current_limited)
+        if samples is not None:
+            row = samples[step]
+            row[0], row[1], row[2], row[3], row[4] = time_s, x, xd, y, yd
+            row[5], row[6], row[7], row[8] = out.res_u_ohm, applied, out.x_ref_m, float(out.mode)
+            row[9] = 1.0 if out.authority else 0.0
+            row[10] = 1.0 if out.current_limited else 0.0
         if step == plan.steps:
             break
         res_total = applied + c.res_i_ohm
@@ -810,6 +824,31 @@ def plan_from_row(row) -> CasePlan:
 OUTCOME_COLUMNS = 25
 
 
+def outcome_row(outcome: CaseOutcome, out_row) -> None:
+    """Write a :class:`CaseOutcome` into a row of :data:`OUTCOME_COLUMNS` floats."""
+    t = outcome.totals
+    values = (float(t.samples), t.res_total_min_ohm, t.res_total_max_ohm, t.res_u_commanded_min_ohm,
+              float(t.authority_lost), float(t.current_limited), t.current_abs_max_a,
+              float(t.window_samples), t.window_y_min_m, t.window_y_max_m, t.final_time_s, t.final_x_m,
+              t.final_x_dot_m_s, t.final_y_m, t.final_y_dot_m_s, float(outcome.failure),
+              outcome.failure_time_s, float(outcome.status), outcome.failure_x_m, outcome.failure_y_m,
+              outcome.failure_detail, float(outcome.infeasible_count),
+              float(outcome.range_limited_count), float(outcome.rate_limited_count),
+              outcome.switch_time_s)
+    for k in range(OUTCOME_COLUMNS):
+        out_row[k] = values[k]
+
+
+def run_table_recorded(constants, laws, law_states, pots, plans, out, samples) -> None:
+    """:func:`run_table` that also records every sample: ``samples[i]`` holds case i's
+    (rows of :data:`SAMPLE_COLUMNS`, at least its plan's steps + 1)."""
+    for i in range(constants.shape[0]):
+        outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
+                           law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
+                           plan_from_row(plans[i]), samples[i])
+        outcome_row(outcome, out[i])
+
+
 def run_table(constants, laws, law_states, pots, plans, out) -> None:
     """:func:`run_case` for every row of the input tables; row i of ``out`` gets case i's outcome.
 
@@ -820,14 +859,4 @@ def run_table(constants, laws, law_states, pots, plans, out) -> None:
         outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
                            law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
                            plan_from_row(plans[i]))
-        t = outcome.totals
-        values = (float(t.samples), t.res_total_min_ohm, t.res_total_max_ohm, t.res_u_commanded_min_ohm,
-                  float(t.authority_lost), float(t.current_limited), t.current_abs_max_a,
-                  float(t.window_samples), t.window_y_min_m, t.window_y_max_m, t.final_time_s, t.final_x_m,
-                  t.final_x_dot_m_s, t.final_y_m, t.final_y_dot_m_s, float(outcome.failure),
-                  outcome.failure_time_s, float(outcome.status), outcome.failure_x_m, outcome.failure_y_m,
-                  outcome.failure_detail, float(outcome.infeasible_count),
-                  float(outcome.range_limited_count), float(outcome.rate_limited_count),
-                  outcome.switch_time_s)
-        for k in range(OUTCOME_COLUMNS):
-            out[i, k] = values[k]
+        outcome_row(outcome, out[i])
