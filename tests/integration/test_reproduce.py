@@ -10,7 +10,8 @@ import io
 import math
 
 import pytest
-from edt_tether.analysis import reproduce as rep
+from edt_tether.analysis import claims as rep
+from edt_tether.analysis import reproduce as reproduce_module
 from edt_tether.analysis.maneuvers import RunMetrics
 from edt_tether.analysis.progress import Progress
 from edt_tether.model.equilibria import equilibrium_in_quadrant
@@ -147,7 +148,7 @@ def test_cli_prints_each_verdict_and_the_report_path(monkeypatch: pytest.MonkeyP
         seen.update(out=out, quick=quick, progress=progress)
         return [rep.Claim("res_i", "App.", "p", "o", "d", rep.REPRODUCED)]
 
-    monkeypatch.setattr(rep, "reproduce", fake)
+    monkeypatch.setattr(reproduce_module, "reproduce", fake)
     assert cli.main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"]) == 0
     assert seen == {"out": tmp_path, "quick": True, "progress": False}
     lines = capsys.readouterr().out.splitlines()
