@@ -121,9 +121,8 @@ def prepare_setup(setup: ScenarioSetup,
         scenario.control_period_s, scenario.substep_s, target.x_m, target.y_m,
         divergence_limit_m(start, target.x_m, target.y_m, scenario.divergence_error_m),
         window_start_s(scenario.controller, scenario.maneuver_time_s))
-    return PreparedCase(setup.model.constants, law, law_state,
-                        actuator.config.settings() if potentiometer is None else potentiometer, plan, scenario,
-                        target)
+    settings = actuator.config.settings() if potentiometer is None else potentiometer
+    return PreparedCase(setup.model.constants, law, law_state, settings, plan, scenario, target)
 
 
 def flat_fields(values: tuple) -> list[float]:
@@ -154,7 +153,8 @@ def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     return out
 
 
-def run_recorded(cases: Sequence[PreparedCase], compiled: bool = True) -> tuple[np.ndarray, list[np.ndarray]]:
+def run_recorded(cases: Sequence[PreparedCase],
+                 compiled: bool = True) -> tuple[np.ndarray, list[np.ndarray]]:
     """Every case's outcome row and its samples (rows of ``kernels.SAMPLE_COLUMNS``, one per
     control instant), from :func:`edt_tether.model.kernels.run_table_recorded`.
 

@@ -45,7 +45,8 @@ SIMULATE_FLAGS = {
 #: ``edt attraction`` scenario flags (the map's own flags are its parser's).
 ATTRACTION_FLAGS = {"--linear-gain": "linear_gain", "--poles": "poles_per_s",
                     "--mass": "tether.subsatellite_mass_kg", "--max-current": "tether.max_current_a",
-                    "--duration": "duration_s", "--actuator": "actuator", "--control-period": "control_period_s"}
+                    "--duration": "duration_s", "--actuator": "actuator",
+                    "--control-period": "control_period_s"}
 #: Exit statuses of every ``edt`` command (docs/cli.md).
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1

@@ -35,9 +35,9 @@ Tick = Callable[[], None]
 SEARCH_DEGREES = (0.1, 0.2, 0.4, 0.8)
 SEARCH_WEIGHTS = (0.01, 1.0, 100.0)
 #: Equilibria the search scores its candidates on (ohm; both quadrants).
-SEARCH_RES_U_OHM = (10.0, 50.0, 120.0, 200.0, 300.0)
+SEARCH_RES_U_OHM = (10.0, 120.0, 300.0)
 #: Equilibria of the family view (ohm; both quadrants, both gains).
-FAMILY_RES_U_OHM = (0.0, 10.0, 30.0, 50.0, 70.0, 90.0, 120.0, 150.0, 200.0, 250.0, 300.0)
+FAMILY_RES_U_OHM = (0.0, 10.0, 30.0, 50.0, 90.0, 120.0, 200.0, 300.0)
 #: "Tens of metres": the designed gain must settle from at least this far at Res_u >= 120 ohm.
 NEAR_VERTICAL_RES_U_OHM = 120.0
 TENS_OF_METRES_M = 10.0

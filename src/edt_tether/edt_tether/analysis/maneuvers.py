@@ -21,7 +21,7 @@ import numpy as np
 
 from edt_tether.actuator import ActuatorOutput, Potentiometer, PotentiometerConfig
 from edt_tether.control.feedback_linearization import FeedbackLinearizationController
-from edt_tether.control.reference import QuinticReference, ReferencePoint
+from edt_tether.control.reference import CubicReference, QuinticReference, ReferencePoint
 from edt_tether.model import kernels
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium, equilibrium_in_quadrant
@@ -35,38 +35,6 @@ SETTLED_POSITION_TOLERANCE_M = 1.0
 
 ReferenceFactory = Callable[[float, float, float], Callable[[float], ReferencePoint]]
 """(start_m, end_m, duration_s) -> reference x_Ad(t), like :class:`QuinticReference`."""
-
-
-class CubicReference:
-    """Rest-to-rest cubic x_Ad(t): a less smooth alternative to the core's quintic (Eq. 32).
-
-    .. math:: x_{Ad} = x_0 + (x_1 - x_0)(3\\tau^2 - 2\\tau^3),\\quad \\tau = t / T_m \\in [0, 1]
-
-    Velocity is continuous and zero at both ends, but the acceleration jumps to
-    +-6 (x_1 - x_0) / T_m^2 at the start and the end of the maneuver. The paper does not give
-    the shape of x_Ad, so this bounds how much the y_A oscillation depends on that choice.
-    """
-
-    def __init__(self, start_m: float, end_m: float, duration_s: float) -> None:
-        if not (math.isfinite(duration_s) and duration_s > 0.0):
-            raise ParameterError(f"maneuver duration_s = {duration_s!r} must be > 0")
-        self.start_m = start_m
-        self.end_m = end_m
-        self.duration_s = duration_s
-
-    @property
-    def end_time_s(self) -> float:
-        return self.duration_s
-
-    def __call__(self, time_s: float) -> ReferencePoint:
-        inside = 0.0 <= time_s <= self.duration_s
-        tau = min(max(time_s / self.duration_s, 0.0), 1.0)
-        span = self.end_m - self.start_m
-        return ReferencePoint(
-            self.start_m + span * tau * tau * (3.0 - 2.0 * tau),
-            span * 6.0 * tau * (1.0 - tau) / self.duration_s,
-            span * 6.0 * (1.0 - 2.0 * tau) / self.duration_s**2 if inside else 0.0,
-        )
 
 
 @dataclass(frozen=True)
@@ -243,7 +211,7 @@ class ScenarioRunner:
         from edt_tether import batch
 
         runs: list[Run | None] = [None] * len(requests)
-        pending: list[tuple[int, ScenarioSetup, Any]] = []
+        pending: list[tuple[int, ScenarioSetup, Any, Any]] = []
         for index, request in enumerate(requests):
             reference = request.reference
             if reference is QuinticReference and request.scenario.controller == "fl":
@@ -255,26 +223,25 @@ class ScenarioRunner:
                 continue
             actuator = PassThroughActuator() if request.pass_through else None
             setup = self.setup(request.scenario, reference, actuator)
-            if reference is not None:
+            if reference is not None and reference not in KERNEL_REFERENCES:
                 result = simulate(setup)
                 runs[index] = Run(request.label, result, run_metrics(result))
             else:
                 pot = PASS_THROUGH_SETTINGS if request.pass_through else None
-                pending.append((index, setup, batch.prepare_setup(setup, pot)))
+                pending.append((index, setup, batch.prepare_setup(setup, pot), key))
             if keep and key is not None and runs[index] is not None:
                 self._kept[key] = runs[index]
         if pending:
             started = time.perf_counter()
-            rows, samples = batch.run_recorded([case for _, _, case in pending])
+            rows, samples = batch.run_recorded([case for _, _, case, _ in pending])
             per_case_s = (time.perf_counter() - started) / len(pending)
-            for (index, setup, case), row, sample in zip(pending, rows, samples, strict=True):
+            for (index, setup, case, key), row, sample in zip(pending, rows, samples, strict=True):
                 result = batch.simulation_result(setup, case, row, sample, per_case_s)
                 if requests[index].pass_through:
                     result.infeasible_command_count = int(np.sum(sample[:, 5] < 0.0))
                 run = Run(requests[index].label, result, run_metrics(result))
                 runs[index] = run
-                key = (requests[index].scenario, None)
-                if keep and not requests[index].pass_through:
+                if keep and key is not None:
                     self._kept.setdefault(key, run)
         return [run for run in runs if run is not None]
 
@@ -390,6 +357,8 @@ class SensitivityRow:
 
 
 REFERENCES: dict[str, ReferenceFactory] = {"quintic": QuinticReference, "cubic": CubicReference}
+#: References the kernels have (:attr:`LawSettings.reference_shape`): their runs go through the batch.
+KERNEL_REFERENCES = (QuinticReference, CubicReference)
 
 
 def fl_sensitivity(runner: ScenarioRunner, quick: bool,

@@ -20,9 +20,9 @@ and the ROS controller node get the same gain):
 
 The constants ``a`` = :data:`DEGREE_OF_STABILITY` and ``rho`` = :data:`CONTROL_WEIGHT` were
 picked by a search over a in {0.1, 0.2, 0.4, 0.8} x rho in {0.01, 1, 100}, each candidate
-scored on attraction probes of the linear law (:mod:`edt_tether.analysis.attraction`, on the
-batch engine) at Res_u = 10, 50, 120, 200 and 300 ohm in both quadrants, with the actuator's
-range respected (Res_u >= 0 every step). ``edt reproduce`` runs the search again and reports
+scored on attraction probes of the linear law (the rings of :mod:`edt_tether.control.scheduled`,
+on the batch engine) at Res_u = 10, 120 and 300 ohm in both quadrants, with the actuator's range
+respected (Res_u >= 0 every step); score = sum of log10(1 + verified radius / 1 m). ``edt reproduce`` runs the search again and reports
 its table (docs/reproduction/REPORT.md, "Designed gains"), so a change of the model that
 moves the optimum shows there. A solve costs about a millisecond (scipy's Riccati solver);
 it is cached per equilibrium.

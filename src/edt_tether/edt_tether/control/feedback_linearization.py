@@ -60,12 +60,14 @@ class FeedbackLinearizationController:
         self.k1_per_s = k1_per_s
         self.k2_per_s2 = k2_per_s2
         self.implicit = implicit
-        quintic = isinstance(reference, QuinticReference)
+        # the kernels' own shapes (quintic, cubic) run in campaigns too; any other callable only here
+        known = isinstance(reference, QuinticReference)
         self.law = kernels.LawSettings(
             kernels.LAW_FL, 0.0, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan,
-            reference.start_m if quintic else math.nan, reference.end_m if quintic else math.nan,
-            reference.duration_s if quintic else math.nan, reference.start_time_s if quintic else math.nan,
-            k1_per_s, k2_per_s2, bool(implicit), math.inf, max_current_a)
+            reference.start_m if known else math.nan, reference.end_m if known else math.nan,
+            reference.duration_s if known else math.nan, reference.start_time_s if known else math.nan,
+            k1_per_s, k2_per_s2, bool(implicit), math.inf, max_current_a,
+            reference_shape=reference.shape if known else kernels.REFERENCE_QUINTIC)
         self.state = kernels.LawState(initial_res_u_ohm, math.pi, math.nan, 0)
 
     @property

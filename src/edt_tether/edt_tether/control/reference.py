@@ -11,7 +11,7 @@ import math
 from typing import NamedTuple
 
 from edt_tether.model.errors import ParameterError
-from edt_tether.model.kernels import quintic_reference
+from edt_tether.model.kernels import REFERENCE_CUBIC, REFERENCE_QUINTIC, cubic_reference, quintic_reference
 
 
 class ReferencePoint(NamedTuple):
@@ -28,6 +28,9 @@ class QuinticReference:
 
     (:func:`edt_tether.model.kernels.quintic_reference`.)
     """
+
+    #: The kernels' name of this shape (``LawSettings.reference_shape``).
+    shape = REFERENCE_QUINTIC
 
     def __init__(self, start_m: float, end_m: float, duration_s: float,
                  start_time_s: float = 0.0) -> None:
@@ -49,3 +52,21 @@ class QuinticReference:
     def __call__(self, time_s: float) -> ReferencePoint:
         return ReferencePoint(*quintic_reference(self.start_m, self.end_m, self.duration_s,
                                                  self.start_time_s, time_s))
+
+
+class CubicReference(QuinticReference):
+    """Rest-to-rest cubic x_Ad(t): a less smooth alternative to the quintic (Eq. 32).
+
+    .. math:: x_{Ad} = x_0 + (x_1 - x_0)(3\\tau^2 - 2\\tau^3),\\quad \\tau = (t - t_0) / T_m \\in [0, 1]
+
+    Velocity is continuous and zero at both ends, but the acceleration jumps to
+    +-6 (x_1 - x_0) / T_m^2 at the start and the end of the maneuver. The paper does not give
+    the shape of x_Ad, so this bounds how much the y_A oscillation depends on that choice
+    (:func:`edt_tether.model.kernels.cubic_reference`).
+    """
+
+    shape = REFERENCE_CUBIC
+
+    def __call__(self, time_s: float) -> ReferencePoint:
+        return ReferencePoint(*cubic_reference(self.start_m, self.end_m, self.duration_s, self.start_time_s,
+                                               time_s))

@@ -42,9 +42,9 @@ DEFAULT_SCHEDULE_MARGIN = 0.5
 PROBE_RADII_M = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
 #: Probes per ring, evenly spaced in angle from +e_r.
 PROBE_DIRECTIONS = 8
-#: Simulated time of one probe (s): the designed gains' slowest modes need ~7 time constants of
-#: ~1,500 s to settle 1 km to 1 m.
-PROBE_DURATION_S = 60000.0
+#: Simulated time of one probe (s): the designed gains' slowest modes (Re ~ -5e-4 1/s) need
+#: ln(500) ~ 6 time constants of ~2,000 s to settle from 500 m to 1 m.
+PROBE_DURATION_S = 40000.0
 #: Halvings of the Res_u step the builder tries before it gives up on a hop.
 MAX_HALVINGS = 6
 

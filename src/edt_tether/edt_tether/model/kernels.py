@@ -49,6 +49,10 @@ LAW_SCHEDULED = 4
 #: compiled kernels take one type of law for every case; the unused stages are NaN).
 MAX_STAGES = 16
 
+#: Shapes of the reference x_Ad(t) (:func:`reference_point`).
+REFERENCE_QUINTIC = 0
+REFERENCE_CUBIC = 1
+
 #: Res_u commanded when the law needs a tension the resistor cannot make (T <= 0): the
 #: largest resistance, i.e. the least tether force.
 OPEN_CIRCUIT_RES_U_OHM = 1.0e6
@@ -141,6 +145,8 @@ class LawSettings(NamedTuple):
     """Scheduled: stages in use, 1 .. MAX_STAGES (the last is the target's law)."""
     stages: tuple[StageSettings, ...] = NO_STAGES
     """Scheduled: exactly MAX_STAGES stages, the first ``stage_count`` in use."""
+    reference_shape: int = REFERENCE_QUINTIC
+    """Shape of x_Ad(t) of the FL law: REFERENCE_QUINTIC (the core's) or REFERENCE_CUBIC."""
 
 
 class LawState(NamedTuple):
@@ -430,6 +436,31 @@ def quintic_reference(start_m: float, end_m: float, duration_s: float, start_tim
     return (start_m + span * shape, span * slope / duration_s, span * curvature / duration_s**2)
 
 
+def cubic_reference(start_m: float, end_m: float, duration_s: float, start_time_s: float,
+                    time_s: float) -> tuple[float, float, float]:
+    """(x_Ad, x_Ad_dot, x_Ad_ddot): the rest-to-rest cubic, a less smooth alternative to the quintic.
+
+    .. math:: x_{Ad} = x_0 + (x_1 - x_0)(3\\tau^2 - 2\\tau^3),\\quad \\tau = (t - t_0)/T_m \\in [0, 1]
+
+    The velocity is continuous; the acceleration jumps to +-6 (x_1 - x_0) / T_m^2 at both ends
+    and is 0 outside the maneuver.
+    """
+    elapsed = time_s - start_time_s
+    inside = 0.0 <= elapsed <= duration_s
+    tau = min(max(elapsed / duration_s, 0.0), 1.0)
+    span = end_m - start_m
+    return (start_m + span * tau * tau * (3.0 - 2.0 * tau), span * 6.0 * tau * (1.0 - tau) / duration_s,
+            span * 6.0 * (1.0 - 2.0 * tau) / duration_s**2 if inside else 0.0)
+
+
+def reference_point(law: LawSettings, time_s: float) -> tuple[float, float, float]:
+    """x_Ad(t) and its first two derivatives in the shape ``law.reference_shape`` names."""
+    if law.reference_shape == REFERENCE_CUBIC:
+        return cubic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s, law.ref_start_time_s,
+                               time_s)
+    return quintic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s, law.ref_start_time_s, time_s)
+
+
 def current_floor_res_u_ohm(c: ModelConstants, x_m: float, y_m: float, max_current_a: float) -> float:
     """Smallest Res_u that keeps |I| <= max_current_a at this position: |EMF| / I_max - Res_i."""
     return abs(emf_v(c, x_m, y_m)) / max_current_a - c.res_i_ohm
@@ -591,8 +622,7 @@ def law_command(c: ModelConstants, law: LawSettings, state: LawState, time_s: fl
             state = LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time, state.stage_index)
         if not math.isnan(switch_time):
             return linear_command(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s, 3), state
-    ref_x, ref_xd, ref_xdd = quintic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s,
-                                               law.ref_start_time_s, time_s)
+    ref_x, ref_xd, ref_xdd = reference_point(law, time_s)
     return fl_command(c, law, state, ref_x, ref_xd, ref_xdd, x_m, x_dot_m_s, y_m, y_dot_m_s)
 
 
@@ -800,7 +830,7 @@ def law_from_row(row) -> LawSettings:
     """:class:`LawSettings` from a row of floats (the stages flattened after the scalars)."""
     return LawSettings(int(row[0]), row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8],
                        row[9], row[10], row[11], row[12], row[13], row[14] != 0.0, row[15], row[16],
-                       int(row[17]), stages_from_row(row, 18))
+                       int(row[17]), stages_from_row(row, 18), int(row[18 + MAX_STAGES * STAGE_FIELDS]))
 
 
 def law_state_from_row(row) -> LawState:
