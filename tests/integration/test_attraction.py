@@ -8,19 +8,35 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-
-from edt_tether import cli
 from edt_tether.analysis import attraction
 from edt_tether.control import domain
 from edt_tether.scenario import Scenario
 from edt_tether.simulation import simulate
 
+from edt_tether import cli
+
 
 @pytest.fixture(scope="module")
 def xy_map(tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("map")
-    code = cli.main(["attraction", "--res-u", "120", "--quadrant", "4", "--extent", "200", "--resolution", "5",
-                     "--linear-gain", "designed", "--out", str(out), "--json"])
+    code = cli.main(
+        [
+            "attraction",
+            "--res-u",
+            "120",
+            "--quadrant",
+            "4",
+            "--extent",
+            "200",
+            "--resolution",
+            "5",
+            "--linear-gain",
+            "designed",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
     assert code == 0
     return out, json.loads((out / attraction.JSON_NAME).read_text(encoding="utf-8"))
 
@@ -31,8 +47,12 @@ def test_files_and_json_keys(xy_map) -> None:
     table = pq.read_table(out / "cells.parquet")
     assert table.column_names == ["dx_m", "dy_m", "settled", "kind", "failure", "scenario"]
     assert table.num_rows == 25 == summary["cells"]
-    assert (summary["res_u_ohm"], summary["quadrant"], summary["gain"], summary["plane"]) == (120.0, 4, "designed",
-                                                                                            "xy")
+    assert (summary["res_u_ohm"], summary["quadrant"], summary["gain"], summary["plane"]) == (
+        120.0,
+        4,
+        "designed",
+        "xy",
+    )
     settled = table.column("settled").to_pylist()
     assert summary["settled_fraction"] == pytest.approx(sum(settled) / 25)
     assert sorted(set(table.column("dx_m").to_pylist())) == [-200.0, -100.0, 0.0, 100.0, 200.0]
@@ -51,10 +71,18 @@ def test_a_sample_of_cells_equals_edt_simulate(xy_map) -> None:
     for row in sample:
         scenario = Scenario.from_dict(json.loads(row["scenario"]))
         assert scenario.initial_offset_m == (row["dx_m"], row["dy_m"])
-        assert (scenario.controller, scenario.from_res_u_ohm, scenario.to_res_u_ohm, scenario.linear_gain) == (
-            "linear", 120.0, 120.0, "designed")
+        assert (
+            scenario.controller,
+            scenario.from_res_u_ohm,
+            scenario.to_res_u_ohm,
+            scenario.linear_gain,
+        ) == ("linear", 120.0, 120.0, "designed")
         offline = domain.verdict(simulate(scenario).summary())
-        assert (offline.settled, offline.kind, offline.sentence) == (row["settled"], row["kind"], row["failure"])
+        assert (offline.settled, offline.kind, offline.sentence) == (
+            row["settled"],
+            row["kind"],
+            row["failure"],
+        )
 
 
 def test_a_rate_plane_cell_starts_with_that_velocity(tmp_path: Path) -> None:
@@ -80,15 +108,26 @@ def test_largest_settled_radius_stops_at_the_nearest_failure() -> None:
     assert attraction.largest_settled_radius_m(distances, np.ones(5, bool)) == 30.0
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["--res-u", "10", "--quadrant", "4", "--resolution", "1"],
-     "argument --resolution: must be an integer in [2, 201], got 1"),
-    (["--res-u", "10", "--quadrant", "5"], "argument --quadrant: must be one of 3, 4, got 5"),
-    (["--res-u", "10", "--quadrant", "4", "--extent", "-3"], "argument --extent: must be > 0 m, got -3"),
-    (["--res-u", "10", "--quadrant", "4", "--linear-gain", "lqr"], "argument --linear-gain: must be one of"),
-    (["--quadrant", "4"], "arguments --res-u and --quadrant are required"),
-    (["--res-u", "10", "--quadrant", "4", "--mass", "20000"], "--res-u: from_res_u_ohm = 10 ohm has no relative"),
-])
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--res-u", "10", "--quadrant", "4", "--resolution", "1"],
+            "argument --resolution: must be an integer in [2, 201], got 1",
+        ),
+        (["--res-u", "10", "--quadrant", "5"], "argument --quadrant: must be one of 3, 4, got 5"),
+        (["--res-u", "10", "--quadrant", "4", "--extent", "-3"], "argument --extent: must be > 0 m, got -3"),
+        (
+            ["--res-u", "10", "--quadrant", "4", "--linear-gain", "lqr"],
+            "argument --linear-gain: must be one of",
+        ),
+        (["--quadrant", "4"], "arguments --res-u and --quadrant are required"),
+        (
+            ["--res-u", "10", "--quadrant", "4", "--mass", "20000"],
+            "--res-u: from_res_u_ohm = 10 ohm has no relative",
+        ),
+    ],
+)
 def test_bad_arguments_exit_2_with_one_line(tmp_path: Path, capsys, argv: list[str], message: str) -> None:
     try:
         code = cli.main(["attraction", *argv, "--out", str(tmp_path / "out")])

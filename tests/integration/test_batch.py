@@ -46,7 +46,8 @@ def random_scenario(rng: np.random.Generator, law: str) -> Scenario:
         "switch_radius_m": float(rng.uniform(100.0, 1500.0)),
         "divergence_error_m": float(rng.uniform(300.0, 3000.0)),
         "actuator": str(rng.choice(["ideal", "potentiometer"])),
-        "potentiometer": {"min_ohm": float(rng.uniform(0.0, 20.0)), "max_ohm": float(rng.uniform(60.0, 400.0)),
+        "potentiometer": {"min_ohm": float(rng.uniform(0.0, 20.0)),
+                          "max_ohm": float(rng.uniform(60.0, 400.0)),
                           "rate_limit_ohm_s": float(rng.uniform(0.05, 20.0)),
                           "time_constant_s": float(rng.uniform(0.0, 20.0)),
                           "quantization_ohm": float(rng.choice([0.0, 0.1, 1.0]))},
@@ -83,7 +84,8 @@ def cases() -> list[tuple[Scenario, dict, dict]]:
     rng = np.random.default_rng(20261217)
     scenarios = [random_scenario(rng, law) for law in LAWS for _ in range(CASES_PER_LAW)]
     compiled = batch.simulate_many(scenarios)
-    return [(scenario, offline(scenario), summary) for scenario, summary in zip(scenarios, compiled, strict=True)]
+    return [(scenario, offline(scenario), summary)
+            for scenario, summary in zip(scenarios, compiled, strict=True)]
 
 
 def test_cases_cover_every_law_actuator_and_ending(cases) -> None:

@@ -236,7 +236,8 @@ BAD_SPECS = [
     ({"grid": {"k1_per_s": 0.01}}, "grid.k1_per_s must be a list of values"),
     ({"samples": {"count": 0, "vary": {"k1_per_s": {"uniform": [0.01, 0.02]}}}},
      "samples.count = 0 must be an integer"),
-    ({"samples": {"count": 3, "vary": {"k1_per_s": {"beta": [1, 2]}}}}, "samples.vary.k1_per_s must be one of"),
+    ({"samples": {"count": 3, "vary": {"k1_per_s": {"beta": [1, 2]}}}},
+     "samples.vary.k1_per_s must be one of"),
     ({"samples": {"count": 3, "vary": {"k1_per_s": {"uniform": [0.02, 0.01]}}}},
      "samples.vary.k1_per_s.uniform = [0.02, 0.01]: lo must be below hi"),
     ({"samples": {"count": 3, "vary": {"k1_per_s": {"normal": [0.01, 0.0]}}}},
@@ -254,7 +255,8 @@ BAD_SPECS = [
 
 
 @pytest.mark.parametrize(("spec", "message"), BAD_SPECS)
-def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, spec: dict, message: str) -> None:
+def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, spec: dict,
+                                                        message: str) -> None:
     out = tmp_path / "out"
     code = command.main([str(_write(tmp_path, spec)), "--out", str(out)])
     captured = capsys.readouterr()
@@ -268,7 +270,8 @@ def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path: Path, capsys, s
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["--workers", "0"], "argument --workers: must be an integer in [1, 1024], got 0"),
-    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "argument --workers: not allowed with --scheduler"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+     "argument --workers: not allowed with --scheduler"),
 ])
 def test_bad_arguments_exit_2(tmp_path: Path, capsys, argv: list[str], message: str) -> None:
     with pytest.raises(SystemExit) as exit_:

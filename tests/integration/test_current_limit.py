@@ -7,7 +7,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from edt_tether.model import kernels
 from edt_tether.scenario import Scenario
 from edt_tether.simulation import simulate
@@ -15,9 +14,12 @@ from edt_tether.simulation import simulate
 MANEUVERS = {
     "fl": Scenario(),
     "hybrid": Scenario(controller="hybrid"),
-    "linear designed": Scenario(controller="linear", from_res_u_ohm=10.0, to_res_u_ohm=50.0, quadrant=4,
-                                linear_gain="designed"),
-    "scheduled": Scenario(controller="scheduled", linear_gain="designed", to_res_u_ohm=120.0, duration_s=60000.0),
+    "linear designed": Scenario(
+        controller="linear", from_res_u_ohm=10.0, to_res_u_ohm=50.0, quadrant=4, linear_gain="designed"
+    ),
+    "scheduled": Scenario(
+        controller="scheduled", linear_gain="designed", to_res_u_ohm=120.0, duration_s=60000.0
+    ),
 }
 
 
@@ -27,8 +29,12 @@ def _limited(scenario: Scenario, limit_a: float) -> Scenario:
 
 def _currents(result) -> np.ndarray:
     c = result.setup.model.constants
-    return np.array([abs(kernels.emf_v(c, x, y)) / (applied + c.res_i_ohm)
-                     for (x, _, y, _), applied in zip(result.states, result.res_u_applied_ohm, strict=True)])
+    return np.array(
+        [
+            abs(kernels.emf_v(c, x, y)) / (applied + c.res_i_ohm)
+            for (x, _, y, _), applied in zip(result.states, result.res_u_applied_ohm, strict=True)
+        ]
+    )
 
 
 @pytest.mark.parametrize("name", list(MANEUVERS))
@@ -55,7 +61,8 @@ def test_the_bound_holds_at_every_step(name: str) -> None:
     assert summary["current_limited_count"] == sum(limited.current_limited) > 0
     # where the limit acted, the command sits on the floor |EMF| / I_max - Res_i
     c = limited.setup.model.constants
-    for (x, _, y, _), commanded, flag in zip(limited.states, limited.res_u_commanded_ohm,
-                                             limited.current_limited, strict=True):
+    for (x, _, y, _), commanded, flag in zip(
+        limited.states, limited.res_u_commanded_ohm, limited.current_limited, strict=True
+    ):
         if flag:
             assert commanded == pytest.approx(kernels.current_floor_res_u_ohm(c, x, y, limit_a), rel=1e-12)

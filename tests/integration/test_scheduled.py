@@ -7,8 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
-from edt_tether import batch
 from edt_tether.control.design import designed_gain
 from edt_tether.control.scheduled import (
     PROBE_DIRECTIONS,
@@ -25,6 +23,8 @@ from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario, build
 from edt_tether.simulation import simulate
 
+from edt_tether import batch
+
 OMEGA = Scenario().tether.orbital_rate_rad_s
 
 
@@ -34,8 +34,10 @@ def chain() -> ScheduledController:
     stage's equilibrium."""
     eqs = [equilibrium_in_quadrant(r, 4) for r in (10.0, 30.0, 50.0)]
     stages = [Stage(eqs[0], designed_gain(eqs[0]), math.nan, math.nan, -math.inf, math.nan)]
-    stages += [Stage(eq, designed_gain(eq), previous.x_m, previous.y_m, 100.0, 200.0)
-               for previous, eq in zip(eqs, eqs[1:], strict=False)]
+    stages += [
+        Stage(eq, designed_gain(eq), previous.x_m, previous.y_m, 100.0, 200.0)
+        for previous, eq in zip(eqs, eqs[1:], strict=False)
+    ]
     return ScheduledController(TetherModel(eqs[0].params), stages)
 
 
@@ -54,7 +56,10 @@ def test_law_padding_and_count(chain: ScheduledController) -> None:
     assert law.law == kernels.LAW_SCHEDULED and law.stage_count == 3
     assert len(law.stages) == kernels.MAX_STAGES
     assert all(stage == law.stages[2] for stage in law.stages[3:])
-    assert (law.target_x_m, law.target_y_m) == (chain.stages[-1].equilibrium.x_m, chain.stages[-1].equilibrium.y_m)
+    assert (law.target_x_m, law.target_y_m) == (
+        chain.stages[-1].equilibrium.x_m,
+        chain.stages[-1].equilibrium.y_m,
+    )
 
 
 def test_outside_every_entry_ball_the_first_stage_holds(chain: ScheduledController) -> None:
@@ -92,12 +97,15 @@ def test_switching_moves_on_latches_and_times_the_last_stage(chain: ScheduledCon
 
 def test_one_step_can_pass_several_stages() -> None:
     eqs = [equilibrium_in_quadrant(r, 4) for r in (10.0, 12.0, 14.0)]
-    stages = [Stage(eqs[0], designed_gain(eqs[0]), math.nan, math.nan, -math.inf, math.nan),
-              Stage(eqs[1], designed_gain(eqs[1]), eqs[0].x_m, eqs[0].y_m, 5000.0, 5000.0),
-              Stage(eqs[2], designed_gain(eqs[2]), eqs[0].x_m, eqs[0].y_m, 5000.0, 5000.0)]
+    stages = [
+        Stage(eqs[0], designed_gain(eqs[0]), math.nan, math.nan, -math.inf, math.nan),
+        Stage(eqs[1], designed_gain(eqs[1]), eqs[0].x_m, eqs[0].y_m, 5000.0, 5000.0),
+        Stage(eqs[2], designed_gain(eqs[2]), eqs[0].x_m, eqs[0].y_m, 5000.0, 5000.0),
+    ]
     law = ScheduledController(TetherModel(eqs[0].params), stages)
-    out, state = kernels.law_command(law.model.constants, law.law, law.state, 0.0, eqs[0].x_m, 0.0, eqs[0].y_m,
-                                     0.0)
+    out, state = kernels.law_command(
+        law.model.constants, law.law, law.state, 0.0, eqs[0].x_m, 0.0, eqs[0].y_m, 0.0
+    )
     assert (state.stage_index, state.switch_time_s) == (2, 0.0)
 
 
@@ -108,8 +116,12 @@ def test_compiled_scheduled_law_equals_the_interpreted_one(chain: ScheduledContr
     centre = chain.stages[1].equilibrium
     seen = set()
     for _ in range(300):
-        z = (centre.x_m + rng.normal(0, 150.0), rng.normal(0, 0.1), centre.y_m + rng.normal(0, 150.0),
-             rng.normal(0, 0.1))
+        z = (
+            centre.x_m + rng.normal(0, 150.0),
+            rng.normal(0, 0.1),
+            centre.y_m + rng.normal(0, 150.0),
+            rng.normal(0, 0.1),
+        )
         state = kernels.LawState(0.0, math.pi, math.nan, int(rng.integers(0, 3)))
         expected = kernels.law_command(c, chain.law, state, 100.0, *z)
         got = compiled.law_command(c, chain.law, state, 100.0, *z)
@@ -129,21 +141,34 @@ def test_kernel_row_round_trip(chain: ScheduledController) -> None:
 SCHEDULED = [
     dict(from_res_u_ohm=10.0, to_res_u_ohm=50.0, quadrant=3),
     dict(from_res_u_ohm=10.0, to_res_u_ohm=300.0, quadrant=4),
-    dict(from_res_u_ohm=50.0, to_res_u_ohm=10.0, quadrant=4, initial_offset_m=(40.0, -30.0),
-         actuator="potentiometer"),
+    dict(
+        from_res_u_ohm=50.0,
+        to_res_u_ohm=10.0,
+        quadrant=4,
+        initial_offset_m=(40.0, -30.0),
+        actuator="potentiometer",
+    ),
     dict(from_res_u_ohm=10.0, to_res_u_ohm=120.0, quadrant=3, tether={"max_current_a": 5.0}),
 ]
 
 
 @pytest.mark.parametrize("values", SCHEDULED)
 def test_a_scheduled_case_equals_simulate(values: dict) -> None:
-    scenario = Scenario.from_dict(dict(controller="scheduled", linear_gain="designed", duration_s=80000.0,
-                                       **values))
+    scenario = Scenario.from_dict(
+        dict(controller="scheduled", linear_gain="designed", duration_s=80000.0, **values)
+    )
     offline = simulate(scenario)
     expected = offline.summary()
     (compiled,) = batch.simulate_many([scenario])
-    for key in ("ok", "converged", "failure", "steps", "infeasible_command_count", "current_limited_count",
-                "hybrid_switch_time_s"):
+    for key in (
+        "ok",
+        "converged",
+        "failure",
+        "steps",
+        "infeasible_command_count",
+        "current_limited_count",
+        "hybrid_switch_time_s",
+    ):
         assert compiled[key] == expected[key], key
     np.testing.assert_allclose(compiled["final_state"], expected["final_state"], rtol=0, atol=1e-6)
     assert expected["converged"] and expected["final_error_m"] < 1.0
@@ -153,8 +178,15 @@ def test_a_scheduled_case_equals_simulate(values: dict) -> None:
 
 
 def test_fig10_schedule_has_verified_stages_in_order() -> None:
-    setup = build(Scenario(controller="scheduled", linear_gain="designed", from_res_u_ohm=10.0,
-                           to_res_u_ohm=300.0, quadrant=4))
+    setup = build(
+        Scenario(
+            controller="scheduled",
+            linear_gain="designed",
+            from_res_u_ohm=10.0,
+            to_res_u_ohm=300.0,
+            quadrant=4,
+        )
+    )
     stages = setup.controller.stages
     res_u = [stage.equilibrium.res_u_ohm for stage in stages]
     assert res_u[0] == 10.0 and res_u[-1] == 300.0 and res_u == sorted(res_u)

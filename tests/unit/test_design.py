@@ -48,39 +48,68 @@ def test_scenario_picks_the_gain_by_its_key() -> None:
     eq = equilibrium_in_quadrant(50.0, 4)
     assert linear_gain(Scenario(linear_gain="designed"), eq) == design.designed_gain(eq)
     assert linear_gain(Scenario(), eq) == placed_gain(eq, tuple(complex(p) for p in PAPER_POLES_PER_S))
-    law = build(Scenario(controller="linear", linear_gain="designed", to_res_u_ohm=50.0, quadrant=4)).controller
+    law = build(
+        Scenario(controller="linear", linear_gain="designed", to_res_u_ohm=50.0, quadrant=4)
+    ).controller
     assert tuple(law.gain) == design.designed_gain(eq)
     with pytest.raises(ParameterError, match="linear_gain = 'lqr' must be one of 'poles', 'designed'"):
         Scenario.from_dict({"linear_gain": "lqr"})
 
 
-@pytest.mark.parametrize(("kwargs", "message"), [
-    ({"degree_of_stability": -0.1}, "degree_of_stability = -0.1 must be finite and >= 0"),
-    ({"control_weight": 0.0}, "control_weight = 0.0 must be finite and > 0"),
-    ({"control_weight": math.nan}, "control_weight = nan must be finite and > 0"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"degree_of_stability": -0.1}, "degree_of_stability = -0.1 must be finite and >= 0"),
+        ({"control_weight": 0.0}, "control_weight = 0.0 must be finite and > 0"),
+        ({"control_weight": math.nan}, "control_weight = nan must be finite and > 0"),
+    ],
+)
 def test_bad_design_constants_are_refused(kwargs: dict, message: str) -> None:
     with pytest.raises(ParameterError, match=message):
         design.lqr_gain(equilibrium_in_quadrant(10.0, 4), **kwargs)
 
 
 def _summary(**changes):
-    values = {"ok": True, "failure": None, "infeasible_command_count": 0, "res_u_commanded_min_ohm": 3.0,
-              "final_error_m": 0.5}
+    values = {
+        "ok": True,
+        "failure": None,
+        "infeasible_command_count": 0,
+        "res_u_commanded_min_ohm": 3.0,
+        "final_error_m": 0.5,
+    }
     values.update(changes)
     return values
 
 
-@pytest.mark.parametrize(("changes", "kind", "sentence"), [
-    ({}, domain.SETTLED, None),
-    ({"ok": False, "failure": "diverged: A is more than 3100 m from the target equilibrium at t = 5 s"},
-     domain.DIVERGED, "diverged: A is more than 3100 m from the target equilibrium at t = 5 s"),
-    ({"ok": False, "failure": "plant at t = 0 s: StraightTetherError: x"}, domain.MODEL_EVENT,
-     "plant at t = 0 s: StraightTetherError: x"),
-    ({"infeasible_command_count": 7, "res_u_commanded_min_ohm": -41.84},
-     domain.ACTUATOR_RANGE, "asked 7 times for Res_u below the actuator's range (lowest -41.8 ohm)"),
-    ({"final_error_m": 1.5}, domain.NOT_SETTLED, "ended 1.5 m from the equilibrium (settled: within 1 m)"),
-])
+@pytest.mark.parametrize(
+    ("changes", "kind", "sentence"),
+    [
+        ({}, domain.SETTLED, None),
+        (
+            {
+                "ok": False,
+                "failure": "diverged: A is more than 3100 m from the target equilibrium at t = 5 s",
+            },
+            domain.DIVERGED,
+            "diverged: A is more than 3100 m from the target equilibrium at t = 5 s",
+        ),
+        (
+            {"ok": False, "failure": "plant at t = 0 s: StraightTetherError: x"},
+            domain.MODEL_EVENT,
+            "plant at t = 0 s: StraightTetherError: x",
+        ),
+        (
+            {"infeasible_command_count": 7, "res_u_commanded_min_ohm": -41.84},
+            domain.ACTUATOR_RANGE,
+            "asked 7 times for Res_u below the actuator's range (lowest -41.8 ohm)",
+        ),
+        (
+            {"final_error_m": 1.5},
+            domain.NOT_SETTLED,
+            "ended 1.5 m from the equilibrium (settled: within 1 m)",
+        ),
+    ],
+)
 def test_verdict_of_a_summary(changes: dict, kind: str, sentence: str | None) -> None:
     verdict = domain.verdict(_summary(**changes))
     assert verdict == domain.Verdict(kind == domain.SETTLED, kind, sentence)

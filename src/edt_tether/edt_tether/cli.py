@@ -409,14 +409,19 @@ def add_scenario_flags(parser: argparse.ArgumentParser, flags: dict[str, str]) -
                                 help=help_text)
 
 
-def _resolution(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer in [2, 201], got {text}") from None
-    if not 2 <= value <= 201:
-        raise argparse.ArgumentTypeError(f"must be an integer in [2, 201], got {text}")
-    return value
+def bounded_integer(name: str, low: int, high: int):
+    """An argparse ``type`` for an integer in [low, high]; errors say the range."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{low}, {high}], got {text}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{low}, {high}], got {text}")
+        return value
+    parse.__name__ = name
+    return parse
 
 
 def _allowed(key: str) -> str:
@@ -460,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the plane of initial conditions (default xy; rate axes span +-extent*w m/s)")
     att.add_argument("--extent", type=finite_number("extent", positive=True, unit="m"), default=1000.0,
                      metavar="M", help="half-width of the map (m; default 1000)")
-    att.add_argument("--resolution", type=_resolution, default=21, metavar="N",
+    att.add_argument("--resolution", type=bounded_integer("resolution", 2, 201), default=21, metavar="N",
                      help="cells per axis (an integer in [2, 201]; default 21)")
     att.add_argument("--out", required=True, metavar="DIR")
     att.add_argument("--json", action="store_true", help="print attraction.json")

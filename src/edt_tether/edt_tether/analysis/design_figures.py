@@ -63,7 +63,7 @@ def attraction_family(radii: Mapping[tuple[str, int], Sequence[tuple[float, floa
         ax.semilogy(res_u, radius, styles.get(gain, "o-"), label=f"{gain} gain, quadrant {quadrant}")
     ax.axhline(0.5, color="k", lw=0.6)
     ax.set_xlabel("Res_u of the equilibrium (ohm)")
-    ax.set_ylabel("largest settled radius, xy map (m)")
+    ax.set_ylabel("verified radius, attraction probes (m)")
     ax.set_title("Domain of attraction of the linear law along the Res_u family (0.5 m: none)", fontsize=9)
     ax.legend(fontsize=7)
     return _save(fig, path)

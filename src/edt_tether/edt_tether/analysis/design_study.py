@@ -46,7 +46,7 @@ CURRENT_LIMITS_A = (6.0, 5.0, 4.0, 3.0)
 
 
 def _search_candidates(quick: bool) -> list[tuple[float, float]]:
-    degrees = (0.2, 0.8) if quick else SEARCH_DEGREES
+    degrees = (0.1, 0.4) if quick else SEARCH_DEGREES
     weights = (1.0, 100.0) if quick else SEARCH_WEIGHTS
     return [(a, rho) for a in degrees for rho in weights]
 

@@ -40,13 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer in [1, 1024], got {text}") from None
-    if not 1 <= value <= 1024:
-        raise argparse.ArgumentTypeError(f"must be an integer in [1, 1024], got {text}")
-    return value
+    from edt_tether.cli import bounded_integer
+
+    return bounded_integer("workers", 1, 1024)(text)
 
 
 def load_spec(path: str):

@@ -22,9 +22,10 @@ The constants ``a`` = :data:`DEGREE_OF_STABILITY` and ``rho`` = :data:`CONTROL_W
 picked by a search over a in {0.1, 0.2, 0.4, 0.8} x rho in {0.01, 1, 100}, each candidate
 scored on attraction probes of the linear law (the rings of :mod:`edt_tether.control.scheduled`,
 on the batch engine) at Res_u = 10, 120 and 300 ohm in both quadrants, with the actuator's range
-respected (Res_u >= 0 every step); score = sum of log10(1 + verified radius / 1 m). ``edt reproduce`` runs the search again and reports
-its table (docs/reproduction/REPORT.md, "Designed gains"), so a change of the model that
-moves the optimum shows there. A solve costs about a millisecond (scipy's Riccati solver);
+respected (Res_u >= 0 every step); score = sum of log10(1 + verified radius / 1 m).
+``edt reproduce`` runs the search again and reports its table (docs/reproduction/REPORT.md,
+"Designed gain: the search behind its constants"), so a change of the model that moves the
+optimum shows there. A solve costs about a millisecond (scipy's Riccati solver);
 it is cached per equilibrium.
 """
 
@@ -38,7 +39,7 @@ from edt_tether.model.equilibria import Equilibrium
 from edt_tether.model.errors import ParameterError
 
 #: Prescribed degree of stability a of step 2, in units of the orbital rate w.
-DEGREE_OF_STABILITY = 0.2
+DEGREE_OF_STABILITY = 0.1
 #: Control weight rho of step 2 (the state weight is the identity of the scaled model).
 CONTROL_WEIGHT = 1.0
 
