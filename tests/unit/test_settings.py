@@ -53,8 +53,9 @@ def test_a_number_refuses_everything_else_naming_the_key(value) -> None:
 @pytest.mark.parametrize(("key", "value", "allowed"), [
     ("quadrant", 3.0, "one of 3, 4"), ("quadrant", "3", "one of 3, 4"), ("quadrant", True, "one of 3, 4"),
     ("quadrant", 5, "one of 3, 4"), ("implicit_fl", 1, "true or false"),
-    ("implicit_fl", "yes", "true or false"), ("controller", "pid", "one of 'linear', 'fl', 'hybrid'"),
-    ("controller", 1, "one of 'linear', 'fl', 'hybrid'"),
+    ("implicit_fl", "yes", "true or false"),
+    ("controller", "pid", "one of 'linear', 'fl', 'hybrid', 'scheduled'"),
+    ("controller", 1, "one of 'linear', 'fl', 'hybrid', 'scheduled'"),
     ("initial_offset_m", [1.0], "2 numbers, each in [-1e+06, 1e+06] m"),
     ("initial_offset_m", [1.0, "2"], "2 numbers, each in [-1e+06, 1e+06] m"),
     ("initial_offset_m", {"x": 1.0}, "2 numbers, each in [-1e+06, 1e+06] m"),

@@ -43,6 +43,15 @@ NON_FINITE_RESULT = 6
 LAW_LINEAR = 1
 LAW_FL = 2
 LAW_HYBRID = 3
+LAW_SCHEDULED = 4
+
+#: Most stages of a scheduled law: :attr:`LawSettings.stages` holds exactly this many (the
+#: compiled kernels take one type of law for every case; the unused stages are NaN).
+MAX_STAGES = 16
+
+#: Shapes of the reference x_Ad(t) (:func:`reference_point`).
+REFERENCE_QUINTIC = 0
+REFERENCE_CUBIC = 1
 
 #: Res_u commanded when the law needs a tension the resistor cannot make (T <= 0): the
 #: largest resistance, i.e. the least tether force.
@@ -85,11 +94,36 @@ class PotentiometerSettings(NamedTuple):
     quantization_ohm: float
 
 
+class StageSettings(NamedTuple):
+    """One linear law of a scheduled maneuver, and the ball in which the law switches to it."""
+
+    x_m: float
+    """The stage's equilibrium (m) and total resistance Res* (ohm)."""
+    y_m: float
+    res_total_ohm: float
+    gain_x: float
+    gain_x_dot: float
+    gain_y: float
+    gain_y_dot: float
+    entry_x_m: float
+    """Centre (m) of the entry ball: the law switches to this stage once
+    |p_A - entry| + |v_A| / w <= entry_radius_m (see :func:`in_entry_ball`)."""
+    entry_y_m: float
+    entry_radius_m: float
+
+
+#: Fields of a :class:`StageSettings` (a law's table row holds MAX_STAGES of them).
+STAGE_FIELDS = 10
+#: The stages of every law that is not scheduled.
+NO_STAGES = (StageSettings(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
+                           math.nan, math.nan),) * MAX_STAGES
+
+
 class LawSettings(NamedTuple):
     """Everything a control law needs that does not change during a maneuver."""
 
     law: int
-    """LAW_LINEAR, LAW_FL or LAW_HYBRID."""
+    """LAW_LINEAR, LAW_FL, LAW_HYBRID or LAW_SCHEDULED."""
     gain_x: float
     gain_x_dot: float
     gain_y: float
@@ -107,6 +141,12 @@ class LawSettings(NamedTuple):
     switch_radius_m: float
     max_current_a: float
     """Current limit |I| <= max_current_a (inf: none)."""
+    stage_count: int = 0
+    """Scheduled: stages in use, 1 .. MAX_STAGES (the last is the target's law)."""
+    stages: tuple[StageSettings, ...] = NO_STAGES
+    """Scheduled: exactly MAX_STAGES stages, the first ``stage_count`` in use."""
+    reference_shape: int = REFERENCE_QUINTIC
+    """Shape of x_Ad(t) of the FL law: REFERENCE_QUINTIC (the core's) or REFERENCE_CUBIC."""
 
 
 class LawState(NamedTuple):
@@ -117,7 +157,9 @@ class LawState(NamedTuple):
     alpha_guess_rad: float
     """Warm start of the explicit FL variant's arc solve (the implicit law is history-free)."""
     switch_time_s: float
-    """Hybrid: time of the hand-over to the linear law (NaN: not yet)."""
+    """Hybrid: time of the hand-over to the linear law; scheduled: to the last stage (NaN: not yet)."""
+    stage_index: int = 0
+    """Scheduled: the stage whose law is in use."""
 
 
 class LawOutput(NamedTuple):
@@ -394,6 +436,31 @@ def quintic_reference(start_m: float, end_m: float, duration_s: float, start_tim
     return (start_m + span * shape, span * slope / duration_s, span * curvature / duration_s**2)
 
 
+def cubic_reference(start_m: float, end_m: float, duration_s: float, start_time_s: float,
+                    time_s: float) -> tuple[float, float, float]:
+    """(x_Ad, x_Ad_dot, x_Ad_ddot): the rest-to-rest cubic, a less smooth alternative to the quintic.
+
+    .. math:: x_{Ad} = x_0 + (x_1 - x_0)(3\\tau^2 - 2\\tau^3),\\quad \\tau = (t - t_0)/T_m \\in [0, 1]
+
+    The velocity is continuous; the acceleration jumps to +-6 (x_1 - x_0) / T_m^2 at both ends
+    and is 0 outside the maneuver.
+    """
+    elapsed = time_s - start_time_s
+    inside = 0.0 <= elapsed <= duration_s
+    tau = min(max(elapsed / duration_s, 0.0), 1.0)
+    span = end_m - start_m
+    return (start_m + span * tau * tau * (3.0 - 2.0 * tau), span * 6.0 * tau * (1.0 - tau) / duration_s,
+            span * 6.0 * (1.0 - 2.0 * tau) / duration_s**2 if inside else 0.0)
+
+
+def reference_point(law: LawSettings, time_s: float) -> tuple[float, float, float]:
+    """x_Ad(t) and its first two derivatives in the shape ``law.reference_shape`` names."""
+    if law.reference_shape == REFERENCE_CUBIC:
+        return cubic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s, law.ref_start_time_s,
+                               time_s)
+    return quintic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s, law.ref_start_time_s, time_s)
+
+
 def current_floor_res_u_ohm(c: ModelConstants, x_m: float, y_m: float, max_current_a: float) -> float:
     """Smallest Res_u that keeps |I| <= max_current_a at this position: |EMF| / I_max - Res_i."""
     return abs(emf_v(c, x_m, y_m)) / max_current_a - c.res_i_ohm
@@ -491,7 +558,7 @@ def fl_command(c: ModelConstants, law: LawSettings, state: LawState, ref_x_m: fl
         return LawOutput(OPEN_CIRCUIT_RES_U_OHM, 2, ref_x_m, ref_x_dot_m_s, False, False, OK, 0.0), state
     res_u, limited = limit_current(c, law, x_m, y_m, abs(emf_v(c, x_m, y_m)) / current - c.res_i_ohm)
     return (LawOutput(res_u, 2, ref_x_m, ref_x_dot_m_s, True, limited, OK, 0.0),
-            LawState(res_u, alpha, state.switch_time_s))
+            LawState(res_u, alpha, state.switch_time_s, state.stage_index))
 
 
 def in_switch_ball(c: ModelConstants, law: LawSettings, x_m: float, x_dot_m_s: float, y_m: float,
@@ -503,25 +570,59 @@ def in_switch_ball(c: ModelConstants, law: LawSettings, x_m: float, x_dot_m_s: f
     return measure <= 1.0
 
 
+def in_entry_ball(c: ModelConstants, stage: StageSettings, x_m: float, x_dot_m_s: float, y_m: float,
+                  y_dot_m_s: float) -> bool:
+    """Scheduled hand-over test: |p_A - entry| + |v_A| / w <= entry_radius_m."""
+    dx = x_m - stage.entry_x_m
+    dy = y_m - stage.entry_y_m
+    measure = (math.sqrt(dx * dx + dy * dy)
+               + math.sqrt(x_dot_m_s * x_dot_m_s + y_dot_m_s * y_dot_m_s) / c.omega_rad_s)
+    return measure <= stage.entry_radius_m
+
+
+def scheduled_command(c: ModelConstants, law: LawSettings, state: LawState, time_s: float, x_m: float,
+                      x_dot_m_s: float, y_m: float, y_dot_m_s: float) -> tuple[LawOutput, LawState]:
+    """The stage law in use, after moving on (latched) to every next stage whose entry ball holds Z.
+
+    Stage k's law is Res = Res*_k - K_k (Z - Z*_k) (Sec. IV, Eq. 29, about the k-th equilibrium
+    of the family), in mode 1; the state's ``switch_time_s`` is when the last stage took over.
+    """
+    index = state.stage_index
+    while index + 1 < law.stage_count and in_entry_ball(c, law.stages[index + 1], x_m, x_dot_m_s, y_m,
+                                                          y_dot_m_s):
+        index += 1
+    switch_time = state.switch_time_s
+    if index != state.stage_index and index == law.stage_count - 1:
+        switch_time = time_s
+    stage = law.stages[index]
+    delta_res = -(stage.gain_x * (x_m - stage.x_m) + stage.gain_x_dot * x_dot_m_s
+                  + stage.gain_y * (y_m - stage.y_m) + stage.gain_y_dot * y_dot_m_s)
+    res_u, limited = limit_current(c, law, x_m, y_m, stage.res_total_ohm + delta_res - c.res_i_ohm)
+    return (LawOutput(res_u, 1, stage.x_m, 0.0, True, limited, OK, 0.0),
+            LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time, index))
+
+
 def law_command(c: ModelConstants, law: LawSettings, state: LawState, time_s: float, x_m: float,
                 x_dot_m_s: float, y_m: float, y_dot_m_s: float) -> tuple[LawOutput, LawState]:
     """The command of ``law`` at (t, Z) and the law's new state.
 
     Hybrid: feedback linearization until the reference has ended and Z is in the switching
-    ball, then (latched) the linear law about the target, in mode 3.
+    ball, then (latched) the linear law about the target, in mode 3. Scheduled: the chain of
+    linear laws of :func:`scheduled_command`.
     """
     if law.law == LAW_LINEAR:
         return linear_command(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s, 1), state
+    if law.law == LAW_SCHEDULED:
+        return scheduled_command(c, law, state, time_s, x_m, x_dot_m_s, y_m, y_dot_m_s)
     if law.law == LAW_HYBRID:
         switch_time = state.switch_time_s
         if (math.isnan(switch_time) and time_s >= law.ref_start_time_s + law.ref_duration_s
                 and in_switch_ball(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s)):
             switch_time = time_s
-            state = LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time)
+            state = LawState(state.previous_res_u_ohm, state.alpha_guess_rad, switch_time, state.stage_index)
         if not math.isnan(switch_time):
             return linear_command(c, law, x_m, x_dot_m_s, y_m, y_dot_m_s, 3), state
-    ref_x, ref_xd, ref_xdd = quintic_reference(law.ref_start_m, law.ref_end_m, law.ref_duration_s,
-                                               law.ref_start_time_s, time_s)
+    ref_x, ref_xd, ref_xdd = reference_point(law, time_s)
     return fl_command(c, law, state, ref_x, ref_xd, ref_xdd, x_m, x_dot_m_s, y_m, y_dot_m_s)
 
 
@@ -637,12 +738,20 @@ class CaseOutcome(NamedTuple):
     switch_time_s: float
 
 
+#: Columns of a recorded sample (:func:`run_case` with ``samples``): t, x, x_dot, y, y_dot, the
+#: commanded and the applied Res_u, x_ref, mode, authority, current limited.
+SAMPLE_COLUMNS = 11
+
+
 def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: PotentiometerSettings,
-             plan: CasePlan) -> CaseOutcome:
-    """One closed-loop run without its samples: the sequence of :func:`edt_tether.simulation.simulate`.
+             plan: CasePlan, samples=None) -> CaseOutcome:
+    """One closed-loop run: the sequence of :func:`edt_tether.simulation.simulate`.
 
     Divergence check, law, potentiometer over one period, sample, RK4 over one period; a
     model event ends the run with its status (the summary's sentence is formatted from it).
+    ``samples``: None (the run keeps only its totals), or an array of at least ``plan.steps + 1``
+    rows of :data:`SAMPLE_COLUMNS` into which row k gets sample k (``totals.samples`` rows are
+    written).
     """
     x, xd, y, yd = plan.x_m, plan.x_dot_m_s, plan.y_m, plan.y_dot_m_s
     wiper = plan.wiper_ohm
@@ -673,6 +782,12 @@ def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: Pote
         rate_limited += 1 if was_rate_limited else 0
         totals = add_sample(totals, c, plan.window_start_s, time_s, x, xd, y, yd, out.res_u_ohm, applied,
                             out.authority, out.current_limited)
+        if samples is not None:
+            row = samples[step]
+            row[0], row[1], row[2], row[3], row[4] = time_s, x, xd, y, yd
+            row[5], row[6], row[7], row[8] = out.res_u_ohm, applied, out.x_ref_m, float(out.mode)
+            row[9] = 1.0 if out.authority else 0.0
+            row[10] = 1.0 if out.current_limited else 0.0
         if step == plan.steps:
             break
         res_total = applied + c.res_i_ohm
@@ -692,15 +807,35 @@ def constants_from_row(row) -> ModelConstants:
                           row[9], row[10], row[11])
 
 
+def stage_from_row(row, start: int) -> StageSettings:
+    """:class:`StageSettings` from STAGE_FIELDS floats of a row, from index ``start``."""
+    return StageSettings(row[start], row[start + 1], row[start + 2], row[start + 3], row[start + 4],
+                         row[start + 5], row[start + 6], row[start + 7], row[start + 8], row[start + 9])
+
+
+def stages_from_row(row, start: int) -> tuple[StageSettings, ...]:
+    """The MAX_STAGES stages of a law's row, from index ``start`` (a tuple numba can type)."""
+    n = STAGE_FIELDS
+    return (stage_from_row(row, start), stage_from_row(row, start + n), stage_from_row(row, start + 2 * n),
+            stage_from_row(row, start + 3 * n), stage_from_row(row, start + 4 * n),
+            stage_from_row(row, start + 5 * n), stage_from_row(row, start + 6 * n),
+            stage_from_row(row, start + 7 * n), stage_from_row(row, start + 8 * n),
+            stage_from_row(row, start + 9 * n), stage_from_row(row, start + 10 * n),
+            stage_from_row(row, start + 11 * n), stage_from_row(row, start + 12 * n),
+            stage_from_row(row, start + 13 * n), stage_from_row(row, start + 14 * n),
+            stage_from_row(row, start + 15 * n))
+
+
 def law_from_row(row) -> LawSettings:
-    """:class:`LawSettings` from a row of floats."""
+    """:class:`LawSettings` from a row of floats (the stages flattened after the scalars)."""
     return LawSettings(int(row[0]), row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8],
-                       row[9], row[10], row[11], row[12], row[13], row[14] != 0.0, row[15], row[16])
+                       row[9], row[10], row[11], row[12], row[13], row[14] != 0.0, row[15], row[16],
+                       int(row[17]), stages_from_row(row, 18), int(row[18 + MAX_STAGES * STAGE_FIELDS]))
 
 
 def law_state_from_row(row) -> LawState:
     """:class:`LawState` from a row of floats."""
-    return LawState(row[0], row[1], row[2])
+    return LawState(row[0], row[1], row[2], int(row[3]))
 
 
 def potentiometer_from_row(row) -> PotentiometerSettings:
@@ -719,6 +854,31 @@ def plan_from_row(row) -> CasePlan:
 OUTCOME_COLUMNS = 25
 
 
+def outcome_row(outcome: CaseOutcome, out_row) -> None:
+    """Write a :class:`CaseOutcome` into a row of :data:`OUTCOME_COLUMNS` floats."""
+    t = outcome.totals
+    values = (float(t.samples), t.res_total_min_ohm, t.res_total_max_ohm, t.res_u_commanded_min_ohm,
+              float(t.authority_lost), float(t.current_limited), t.current_abs_max_a,
+              float(t.window_samples), t.window_y_min_m, t.window_y_max_m, t.final_time_s, t.final_x_m,
+              t.final_x_dot_m_s, t.final_y_m, t.final_y_dot_m_s, float(outcome.failure),
+              outcome.failure_time_s, float(outcome.status), outcome.failure_x_m, outcome.failure_y_m,
+              outcome.failure_detail, float(outcome.infeasible_count),
+              float(outcome.range_limited_count), float(outcome.rate_limited_count),
+              outcome.switch_time_s)
+    for k in range(OUTCOME_COLUMNS):
+        out_row[k] = values[k]
+
+
+def run_table_recorded(constants, laws, law_states, pots, plans, out, samples) -> None:
+    """:func:`run_table` that also records every sample: ``samples[i]`` holds case i's
+    (rows of :data:`SAMPLE_COLUMNS`, at least its plan's steps + 1)."""
+    for i in range(constants.shape[0]):
+        outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
+                           law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
+                           plan_from_row(plans[i]), samples[i])
+        outcome_row(outcome, out[i])
+
+
 def run_table(constants, laws, law_states, pots, plans, out) -> None:
     """:func:`run_case` for every row of the input tables; row i of ``out`` gets case i's outcome.
 
@@ -729,14 +889,4 @@ def run_table(constants, laws, law_states, pots, plans, out) -> None:
         outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
                            law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
                            plan_from_row(plans[i]))
-        t = outcome.totals
-        values = (float(t.samples), t.res_total_min_ohm, t.res_total_max_ohm, t.res_u_commanded_min_ohm,
-                  float(t.authority_lost), float(t.current_limited), t.current_abs_max_a,
-                  float(t.window_samples), t.window_y_min_m, t.window_y_max_m, t.final_time_s, t.final_x_m,
-                  t.final_x_dot_m_s, t.final_y_m, t.final_y_dot_m_s, float(outcome.failure),
-                  outcome.failure_time_s, float(outcome.status), outcome.failure_x_m, outcome.failure_y_m,
-                  outcome.failure_detail, float(outcome.infeasible_count),
-                  float(outcome.range_limited_count), float(outcome.rate_limited_count),
-                  outcome.switch_time_s)
-        for k in range(OUTCOME_COLUMNS):
-            out[i, k] = values[k]
+        outcome_row(outcome, out[i])
