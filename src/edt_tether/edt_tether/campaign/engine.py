@@ -234,7 +234,7 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
 
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="5s")
         except (OSError, TimeoutError, ValueError) as error:
             raise ParameterError(f"argument --scheduler: cannot reach {scheduler}: {error}") from None
         try:
