@@ -213,3 +213,27 @@ def test_find_equilibria_finds_the_stretched_equilibrium() -> None:
     x, y, _ = _stretched_rest_point()
     found = find_equilibria(HEAVY_RES_U_OHM, TetherParameters(subsatellite_mass_kg=HEAVY_MASS_KG), (4,))
     assert any(math.hypot(e.x_m - x, e.y_m - y) < 1e-3 for e in found)
+
+
+def test_the_scan_kept_on_disk_is_the_scan(tmp_path, monkeypatch) -> None:
+    """The cached file is read back as the computed scan, a damaged one is recomputed, and
+    EDT_CACHE_DIR=none keeps nothing."""
+    import numpy as np
+    from edt_tether.model import equilibria
+
+    monkeypatch.setenv(equilibria.CACHE_VARIABLE, str(tmp_path))
+    geometry = equilibria._geometry(TetherParameters(tether_length_m=4000.0))
+    equilibria._scan.cache_clear()
+    computed = equilibria._scan(geometry)
+    [path] = tmp_path.glob("equilibrium-scan-*.npy")
+    equilibria._scan.cache_clear()
+    read = equilibria._scan(geometry)
+    for a, b in zip(read, computed, strict=True):
+        np.testing.assert_array_equal(a, b)
+    path.write_bytes(b"not a numpy file")
+    equilibria._scan.cache_clear()
+    for a, b in zip(equilibria._scan(geometry), computed, strict=True):
+        np.testing.assert_array_equal(a, b)
+    monkeypatch.setenv(equilibria.CACHE_VARIABLE, "none")
+    assert equilibria._cache_file(geometry) is None
+    equilibria._scan.cache_clear()

@@ -127,15 +127,27 @@ class Setting:
         return number if self._in_range(number) else None
 
     def parse(self, text: str, name: str | None = None) -> Any:
-        """A value given as text (a command-line flag, ``-p key:=value``), validated."""
-        import yaml
+        """A value given as text (a command-line flag), validated: a number as Python reads it
+        (``1e9``, ``30``), ``true``/``false``, a string as it is, a list as YAML."""
+        value: Any = text
+        if self.kind in (int, float):
+            for read in (int, float):
+                try:
+                    value = read(text)
+                    break
+                except ValueError:
+                    continue
+            if self.kind is float and isinstance(value, int):
+                value = float(value)
+        elif self.kind is bool:
+            value = {"true": True, "false": False}.get(text.strip().lower(), text)
+        elif self.kind is list:
+            import yaml
 
-        try:
-            value = load_yaml(text) if self.kind is not str else text
-        except yaml.YAMLError:
-            value = text
-        if self.kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+            try:
+                value = load_yaml(text)
+            except yaml.YAMLError:
+                value = text
         return self.validate(value, name)
 
 

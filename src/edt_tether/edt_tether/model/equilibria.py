@@ -29,9 +29,12 @@ those points and are not reported (docs/model.md explains them).
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -190,8 +193,55 @@ def _crossed_coarse_cells(direction: np.ndarray) -> np.ndarray:
     return grown
 
 
+#: Where the scan of a geometry is kept between processes (``EDT_CACHE_DIR``; ``none``: not kept).
+CACHE_VARIABLE = "EDT_CACHE_DIR"
+
+
+def _cache_file(geometry: _Geometry) -> Path | None:
+    """The file of ``geometry``'s scan: named by a hash of the geometry, the grid and this
+    module's source, so that a change of either never reads an old scan."""
+    directory = os.environ.get(CACHE_VARIABLE)
+    if directory is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        directory = os.path.join(base, "edt_tether")
+    if directory.lower() == "none":
+        return None
+    try:
+        source = Path(__file__).read_bytes()
+    except OSError:
+        return None
+    key = hashlib.sha256(repr((tuple(geometry), CHORD_POINTS, ANGLE_POINTS, _COARSENING,
+                               _INTERVAL_MARGIN)).encode() + source).hexdigest()[:32]
+    return Path(directory) / f"equilibrium-scan-{key}.npy"
+
+
 @functools.lru_cache(maxsize=16)
 def _scan(geometry: _Geometry) -> _Cells:
+    """:func:`_compute_scan`, kept in memory and on disk (~1 ms to read, ~30 ms to compute).
+
+    The file is an optimisation only: one that cannot be read, written or parsed is ignored.
+    """
+    path = _cache_file(geometry)
+    if path is not None:
+        try:
+            table = np.load(path, allow_pickle=False)
+            if table.ndim == 2 and table.shape[0] == len(_Cells._fields):
+                return _Cells(*table)
+        except (OSError, ValueError):
+            pass
+    cells = _compute_scan(geometry)
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            temporary = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npy")
+            np.save(temporary, np.vstack(cells))
+            os.replace(temporary, path)
+        except OSError:
+            pass
+    return cells
+
+
+def _compute_scan(geometry: _Geometry) -> _Cells:
     """The direction condition and log F on the scan grid, reduced to the cells its zero line
     crosses.
 
