@@ -76,9 +76,12 @@ lint: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 
 # pytest's exit code 5 (no test collected) fails the target like any other non-zero code.
+# Two pytest-xdist workers, one test file per worker at a time (module fixtures stay shared and
+# a file's ROS processes stay together); TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
-	$(ROS_ENV) $(VPY) -m pytest -q tests
+	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile tests
 
 # The paper's Fig. 8 maneuver on the three ROS 2 nodes (lockstep): plot and JSON summary in run_output/.
 run: venv
