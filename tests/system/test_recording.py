@@ -20,7 +20,9 @@ from pathlib import Path
 import pytest
 import yaml
 from edt_interfaces.msg import TetherState
-from edt_tether.nodes.common import LOOP_PUB_QOS, LOOP_WRITER_DEPTH, TETHER_STATE_TOPIC, to_stamp
+from edt_tether.contract import TETHER_STATE_TOPIC as _RELATIVE_STATE_TOPIC
+from edt_tether.contract import resolve
+from edt_tether.nodes.common import LOOP_PUB_QOS, LOOP_WRITER_DEPTH, to_stamp
 from edt_tether.tools import record
 from mcap.reader import make_reader
 from mcap.records import Message
@@ -33,6 +35,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from system_harness import RosTestBed, wait_until
 
+#: The state topic as recorded: its absolute name in the root namespace.
+TETHER_STATE_TOPIC = resolve(_RELATIVE_STATE_TOPIC)
 ARRAY_TOPIC = "/edt_test/array"
 #: Volatile, deep enough that the writer never drops a sample before the recorder takes it.
 ARRAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,

@@ -38,7 +38,7 @@ def test_default_plan_is_a_plain_run() -> None:
     plan = plan_from_dict(None)
     assert plan == LaunchPlan()
     assert not plan.faulty and plan.remaps("controller_node") == []
-    assert plan.observed_topic("/edt/tether_state") == "/edt/tether_state"
+    assert plan.observed_topic("/edt/tether_state") == "edt/tether_state"
     assert [plan.observer_count(name, 2) for name in launcher.NODE_NAMES] == [2, 2, 2]
 
 
@@ -46,19 +46,20 @@ def test_injection_remaps_the_publisher_and_the_observer_reads_the_true_state() 
     plan = plan_from_dict({"faults": [
         {"inject": "/edt/tether_state", "parameters": {"noise_std": {"x_m": 5.0}, "seed": 3}},
         {"inject": "/edt/actuator_state", "parameters": {"freeze_from_step": 100}}]})
-    assert plan.remaps("plant_node") == ["-r", "/edt/tether_state:=/edt/tether_state_raw"]
-    assert plan.remaps("actuator_node") == ["-r", "/edt/actuator_state:=/edt/actuator_state_raw"]
+    # relative names: the remaps and the observer's topics resolve in the run's namespace
+    assert plan.remaps("plant_node") == ["-r", "edt/tether_state:=edt/tether_state_raw"]
+    assert plan.remaps("actuator_node") == ["-r", "edt/actuator_state:=edt/actuator_state_raw"]
     assert plan.remaps("controller_node") == []
-    assert plan.observed_topic("/edt/tether_state") == "/edt/tether_state_raw"
-    assert plan.observed_topic("/edt/actuator_state") == "/edt/actuator_state"
+    assert plan.observed_topic("/edt/tether_state") == "edt/tether_state_raw"
+    assert plan.observed_topic("edt/actuator_state") == "edt/actuator_state"
     # The injected actuator's raw writer has no launcher observer (the recorder, if any); the
     # plant's raw state is what the observer reads.
     assert [plan.observer_count(name, 1) for name in launcher.NODE_NAMES] == [1, 1, 0]
     assert [plan.observer_count(name, 2) for name in launcher.NODE_NAMES] == [2, 2, 1]
     state = plan.injections[0]
-    assert state.namespace == "/inject/tether_state"
-    assert state.node_parameters() == {"input_topic": "/edt/tether_state_raw",
-                                       "output_topic": "/edt/tether_state", "observer_count": 0,
+    assert state.namespace == "inject/tether_state"
+    assert state.node_parameters() == {"input_topic": "edt/tether_state_raw",
+                                       "output_topic": "edt/tether_state", "observer_count": 0,
                                        "noise_std": {"x_m": 5.0}, "seed": 3}
     # The injected state is read by the controller and a recorder; the observer reads the raw one.
     assert state.node_parameters(2)["observer_count"] == 1
@@ -169,4 +170,4 @@ def test_shipped_fault_scenarios_schedule_what_they_say() -> None:
     assert stuck.injections == (InjectFault("/edt/actuator_state", {"freeze_from_step": 1000}),)
     _, drop = launcher.load_launch_file(REPO / "launch_scripts" / "fig8_command_drop.yaml")
     assert drop.injections == (InjectFault("/edt/resistance_command", {"drop_fraction": 0.1, "seed": 7}),)
-    assert drop.remaps("controller_node") == ["-r", "/edt/resistance_command:=/edt/resistance_command_raw"]
+    assert drop.remaps("controller_node") == ["-r", "edt/resistance_command:=edt/resistance_command_raw"]

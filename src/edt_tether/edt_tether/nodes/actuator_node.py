@@ -47,6 +47,7 @@ from edt_interfaces.msg import ActuatorState, ResistanceCommand
 from std_msgs.msg import Header
 
 from edt_tether.actuator import SAFE_BEHAVIOURS, ActuatorOutput, CommandWatchdog, Potentiometer
+from edt_tether.contract import ACTUATOR_NODE
 from edt_tether.model.errors import ParameterError
 from edt_tether.nodes.common import (
     ACTUATOR_STATE_TOPIC,
@@ -71,7 +72,7 @@ from edt_tether.nodes.params import (
 )
 from edt_tether.scenario import ACTUATORS, build_actuator
 
-NODE_NAME = "actuator_node"
+NODE_NAME = ACTUATOR_NODE
 #: Scenario fields that are actuator parameters.
 SCENARIO_FIELDS = ("actuator", "potentiometer", "from_res_u_ohm", "control_period_s")
 _MODES = (ResistanceCommand.MODE_HOLD, ResistanceCommand.MODE_LINEAR,

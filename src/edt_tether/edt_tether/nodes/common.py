@@ -44,11 +44,12 @@ import math
 import os
 import signal
 import sys
+import tempfile
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable
 from contextlib import ExitStack
-from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import rclpy
@@ -60,13 +61,17 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from edt_tether.nodes.params import ConfigError
-
-TETHER_STATE_TOPIC = "/edt/tether_state"
-RESISTANCE_COMMAND_TOPIC = "/edt/resistance_command"
-ACTUATOR_STATE_TOPIC = "/edt/actuator_state"
-CLOCK_TOPIC = "/clock"
-DIAGNOSTICS_TOPIC = "/diagnostics"
+from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, re-exported
+    ACTUATOR_STATE_TOPIC,
+    CLOCK_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    EXIT_CONFIG,
+    EXIT_ERROR,
+    RESISTANCE_COMMAND_TOPIC,
+    TETHER_STATE_TOPIC,
+    status_name,
+)
+from edt_tether.nodes.params import ConfigError, default_config_text
 
 #: History depths of the three loop topics (see the module docstring).
 LOOP_WRITER_DEPTH = 1000
@@ -95,10 +100,6 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 EXECUTOR_VARIABLE = "EDT_EXECUTOR"
 #: A stamp may differ from step * period by this much (ns): rounding of other publishers.
 STAMP_TOLERANCE_NS = 1000
-#: Exit status of a node that cannot start with its parameters.
-EXIT_CONFIG = 2
-#: Exit status of a node that stopped on an unexpected error.
-EXIT_ERROR = 1
 
 
 def to_stamp(time_s: float) -> Time:
@@ -260,6 +261,7 @@ class Diagnostics:
 
     def __init__(self, node: Node, period_s: float) -> None:
         self._node = node
+        self._name = status_name(node.get_name(), node.get_namespace())
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.period_s = period_s
         self.counters: Counter[str] = Counter()
@@ -314,7 +316,7 @@ class Diagnostics:
     def publish(self) -> None:
         values = {**self.values, **self.counters}
         status = DiagnosticStatus(
-            level=self.level, name=self._node.get_name(), message=self.message,
+            level=self.level, name=self._name, message=self.message,
             hardware_id="edt", values=[KeyValue(key=k, value=_text(v)) for k, v in sorted(values.items())])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()
@@ -334,6 +336,9 @@ class EdtNode(Node):
 
     def __init__(self, node_name: str) -> None:
         super().__init__(node_name)
+        #: The executable's node name (``plant_node`` ...): the key of its package defaults,
+        #: whatever ``-r __node:=`` renamed the node to at run time.
+        self.executable_name = node_name
         self.diagnostics = Diagnostics(self, 1.0)
         self._gates: list[tuple[JoinGate, Callable[[Any], bool], Callable[[Any], None], Any, int]] = []
         self._wait_logs = 0
@@ -443,6 +448,19 @@ def make_executor(context: Context | None = None) -> Executor:
     return SingleThreadedExecutor(context=context)
 
 
+def wildcard_defaults_text(node_name: str) -> str:
+    """The package defaults of the executable ``node_name`` as a parameter file for any node
+    name (``/**:``), so that a renamed node still gets them (``use_sim_time`` too)."""
+    text = default_config_text(node_name)
+    key = f"{node_name}:"
+    lines = text.splitlines()
+    for index, line in enumerate(lines):
+        if line.rstrip() == key:
+            lines[index] = '"/**":'
+            return "\n".join(lines) + "\n"
+    raise ConfigError(f"{node_name}: config file lacks '{node_name}: ros__parameters:'")
+
+
 def close_context(context: Context, nodes: Iterable[Node] = (), executor: Executor | None = None) -> None:
     """Tear down an in-process rclpy context now: ``executor``, ``nodes``, then the context.
 
@@ -464,12 +482,13 @@ def close_context(context: Context, nodes: Iterable[Node] = (), executor: Execut
 def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | None = None) -> int:
     """``main()`` of a node: init with the package defaults, spin, exit cleanly.
 
-    The node's package YAML is passed as the first ``--params-file``, so the user's own files
-    and ``-p`` overrides win. Returns the process exit status: 0 after Ctrl-C / SIGTERM,
-    2 (one line on stderr) when a parameter is invalid at start-up.
+    The executable's package YAML (``config/<role>.yaml`` of ``node_name``) is passed as the
+    first ``--params-file`` under the wildcard key ``/**``, so it applies whatever ``-r
+    __node:=`` / ``-r __ns:=`` make of the node, and the user's own files and ``-p`` overrides
+    win. Returns the process exit status: 0 after Ctrl-C / SIGTERM, 2 (one line on stderr) when
+    a parameter or a ROS argument is invalid at start-up.
     """
     argv = list(sys.argv if argv is None else argv)
-    filename = node_name.removesuffix("_node") + ".yaml"
     # SIGINT / SIGTERM only set a flag that the loop reads within one spin timeout (<= 50 ms):
     # rclpy's own handlers shut the context down under the executor (an RCLError in spin_once)
     # and re-raise KeyboardInterrupt wherever the node happens to be, e.g. in destroy_node().
@@ -477,10 +496,16 @@ def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | N
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: stop.append(signum))
     with ExitStack() as stack:
-        defaults = stack.enter_context(
-            resources.as_file(resources.files("edt_tether").joinpath("config", filename)))
-        rclpy.init(args=[argv[0], "--ros-args", "--params-file", str(defaults), "--", *argv[1:]],
-                   signal_handler_options=SignalHandlerOptions.NO)
+        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="edt_defaults_"))
+        defaults = Path(directory) / "defaults.yaml"
+        defaults.write_text(wildcard_defaults_text(node_name), encoding="utf-8")
+        try:
+            rclpy.init(args=[argv[0], "--ros-args", "--params-file", str(defaults), "--", *argv[1:]],
+                       signal_handler_options=SignalHandlerOptions.NO)
+        except Exception as error:  # noqa: BLE001 - rcl refuses malformed ROS arguments
+            text = " ".join(str(error).split())
+            print(f"{node_name}: invalid ROS arguments: {text}", file=sys.stderr)
+            return EXIT_CONFIG
         node: EdtNode | None = None
         try:
             node = factory()

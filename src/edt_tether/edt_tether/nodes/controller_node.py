@@ -69,6 +69,7 @@ from rclpy.action.server import ServerGoalHandle
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
+from edt_tether.contract import CONTROLLER_NODE, MANEUVER_ACTION
 from edt_tether.control.base import Controller
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium
@@ -96,8 +97,8 @@ from edt_tether.nodes.params import (
 )
 from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
 
-NODE_NAME = "controller_node"
-ACTION_NAME = "/maneuver"
+NODE_NAME = CONTROLLER_NODE
+ACTION_NAME = MANEUVER_ACTION
 SCENARIO_FIELDS = ("controller", "from_res_u_ohm", "quadrant", "to_res_u_ohm", "to_quadrant",
                    "maneuver_time_s", "poles_per_s", "k1_per_s", "k2_per_s2", "implicit_fl",
                    "switch_radius_m", "control_period_s", "divergence_error_m",

@@ -225,7 +225,8 @@ class NodeParameters:
         self._check = check
         self._apply = apply
         self._pending: tuple[dict[str, Any], dict[str, Any]] | None = None
-        self.values = self._declare(node.get_name(), specs)
+        # The defaults belong to the executable, not to the runtime name (``-r __node:=``).
+        self.values = self._declare(getattr(node, "executable_name", node.get_name()), specs)
         reason = self._validate(self.values, self.values)
         if reason is not None:
             raise ConfigError(f"{node.get_name()}: invalid parameters at start-up: {reason}")

@@ -43,6 +43,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from edt_interfaces.msg import ActuatorState, TetherState
 from rosgraph_msgs.msg import Clock
 
+from edt_tether.contract import PLANT_NODE
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.errors import ParameterError, TetherModelError
 from edt_tether.model.plant import TetherPlant
@@ -72,7 +73,7 @@ from edt_tether.nodes.params import (
 )
 from edt_tether.scenario import initial_state
 
-NODE_NAME = "plant_node"
+NODE_NAME = PLANT_NODE
 #: Scenario fields that are plant parameters.
 SCENARIO_FIELDS = ("from_res_u_ohm", "quadrant", "initial_offset_m", "control_period_s", "substep_s",
                    "duration_s", "tether")

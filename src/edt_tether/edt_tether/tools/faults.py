@@ -36,19 +36,23 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from edt_tether.contract import (
+    ACTUATOR_NODE,
+    CONTROLLER_NODE,
+    NODE_NAMES,
+    TETHER_STATE_TOPIC,
+    TOPIC_PUBLISHERS,
+    relative,
+)
 from edt_tether.model.errors import ParameterError
 
-NODE_NAMES = ("plant_node", "controller_node", "actuator_node")
-RESPAWNABLE = ("controller_node", "actuator_node")
+RESPAWNABLE = (CONTROLLER_NODE, ACTUATOR_NODE)
 POLICIES = ("stop", "respawn")
 KILL_SIGNALS = ("SIGKILL", "SIGTERM", "SIGINT")
-#: Loop topic -> the node that publishes it (the one remapped when the topic is injected).
-TOPIC_PUBLISHERS = {"/edt/tether_state": "plant_node", "/edt/resistance_command": "controller_node",
-                    "/edt/actuator_state": "actuator_node"}
 RAW_SUFFIX = "_raw"
 #: The loop topic the launcher's observer reads as its publisher wrote it (``<topic>_raw`` when
 #: injected: the summary is about the plant's true state); it reads the others as received.
-OBSERVED_AT_PUBLISHER = "/edt/tether_state"
+OBSERVED_AT_PUBLISHER = TETHER_STATE_TOPIC
 MAX_RESPAWNS_LIMIT = 100
 
 
@@ -82,8 +86,12 @@ class InjectFault:
     parameters: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.topic not in TOPIC_PUBLISHERS:
-            raise ParameterError(f"inject: topic {self.topic!r} must be one of {', '.join(TOPIC_PUBLISHERS)}")
+        # ``/edt/x`` (as in the root namespace) and ``edt/x`` name the same loop topic of the run
+        topic = relative(self.topic) if isinstance(self.topic, str) else self.topic
+        if topic not in TOPIC_PUBLISHERS:
+            raise ParameterError(f"inject: topic {self.topic!r} must be one of "
+                                 f"{', '.join('/' + name for name in TOPIC_PUBLISHERS)}")
+        object.__setattr__(self, "topic", topic)
         if not isinstance(self.parameters, Mapping):
             raise ParameterError(f"inject {self.topic}: parameters must be a mapping of inject_node "
                                  "parameters")
@@ -97,8 +105,9 @@ class InjectFault:
 
     @property
     def namespace(self) -> str:
-        """A namespace of its own per injector (the node name stays ``inject_node``)."""
-        return "/inject" + self.topic.replace("/edt", "", 1)
+        """A namespace of its own per injector, relative to the run's (the node name stays
+        ``inject_node``): ``inject/actuator_state``."""
+        return "inject/" + self.topic.removeprefix("edt/")
 
     @property
     def publisher(self) -> str:
@@ -139,7 +148,8 @@ class LaunchPlan:
         topics = [fault.topic for fault in self.injections]
         twice = sorted({topic for topic in topics if topics.count(topic) > 1})
         if twice:
-            raise ParameterError(f"inject: one injector per topic; {', '.join(twice)} given more than once")
+            raise ParameterError(f"inject: one injector per topic; {', '.join('/' + t for t in twice)} "
+                                 "given more than once")
 
     @property
     def faulty(self) -> bool:
@@ -164,6 +174,7 @@ class LaunchPlan:
 
     def observed_topic(self, topic: str) -> str:
         """Where the observer reads ``topic``: the plant's own state, the others as received."""
+        topic = relative(topic)
         if topic == OBSERVED_AT_PUBLISHER and any(f.topic == topic for f in self.injections):
             return topic + RAW_SUFFIX
         return topic

@@ -52,6 +52,7 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
+from edt_tether.contract import INJECT_NODE, resolve
 from edt_tether.nodes.common import (
     LOOP_PUB_QOS,
     OBSERVER_QOS,
@@ -68,7 +69,7 @@ from edt_tether.nodes.params import (
 )
 from edt_tether.tools.graph import GraphError, full_topic_name, message_class, wait_for_publisher
 
-NODE_NAME = "inject_node"
+NODE_NAME = INJECT_NODE
 #: The loop messages the injector handles (name -> pkg/msg/Type).
 MESSAGE_TYPES = {name: f"edt_interfaces/msg/{name}"
                  for name in ("TetherState", "ResistanceCommand", "ActuatorState")}
@@ -121,7 +122,10 @@ class InjectNode(EdtNode):
         self.params = NodeParameters(self, SPECS, self._check, self._apply)
         values = self.params.values
         try:
-            names = [full_topic_name(values[key]) for key in ("input_topic", "output_topic")]
+            # a relative name resolves in the injector's namespace, as any ROS node's would
+            names = [resolve(values[key], self.get_namespace()) if not values[key].startswith("/")
+                     else values[key] for key in ("input_topic", "output_topic")]
+            names = [full_topic_name(name) for name in names]
         except GraphError as error:
             raise ConfigError(f"{NODE_NAME}: invalid parameters at start-up: {error}") from None
         if names[0] == names[1]:

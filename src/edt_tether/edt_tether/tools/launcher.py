@@ -55,6 +55,25 @@ from typing import Any
 
 import yaml
 
+from edt_tether.contract import (
+    ACTUATOR_STATE_TOPIC,
+    CLOCK_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    EXIT_INTERRUPTED,
+    EXIT_NODE_DIED,
+    EXIT_OK,
+    EXIT_RUN_FAILED,
+    EXIT_TIMEOUT,
+    EXIT_USAGE,
+    LAUNCHER_NODE,
+    NODE_NAMES,
+    RESISTANCE_COMMAND_TOPIC,
+    TETHER_STATE_TOPIC,
+    VIEWER_TOPICS,
+    normalize_namespace,
+    resolve,
+    status_name,
+)
 from edt_tether.control.base import ControlMode, ControlOutput
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario, ScenarioSetup, build
@@ -68,14 +87,7 @@ from edt_tether.tools.faults import (
     plan_from_dict,
 )
 
-NODE_NAMES = ("plant_node", "controller_node", "actuator_node")
 MODES = ("lockstep", "realtime")
-EXIT_OK = 0
-EXIT_RUN_FAILED = 1
-EXIT_USAGE = 2
-EXIT_NODE_DIED = 3
-EXIT_TIMEOUT = 4
-EXIT_INTERRUPTED = 130
 DEFAULT_REAL_TIME_FACTOR = 1000.0
 DEFAULT_TIMEOUT_S = 600.0
 #: Wall time between two redraws of the live status line (s).
@@ -203,9 +215,10 @@ def node_parameters(scenario: Scenario, mode: str = "lockstep",
     return parameters
 
 
-def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: str | os.PathLike
-                       ) -> dict[str, Path]:
-    """One ``<node>.params.yaml`` per node (standard ``node: ros__parameters:`` layout)."""
+def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: str | os.PathLike,
+                       namespace: str = "/") -> dict[str, Path]:
+    """One ``<node>.params.yaml`` per node (standard ``node: ros__parameters:`` layout), keyed by
+    the node's fully qualified name in ``namespace`` (``/tether_b/plant_node``)."""
     from edt_tether.nodes.params import nest
 
     directory = Path(directory)
@@ -213,7 +226,8 @@ def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: s
     paths = {}
     for node_name, values in parameters.items():
         path = directory / f"{node_name}.params.yaml"
-        path.write_text(yaml.safe_dump({node_name: {"ros__parameters": nest(values)}}, sort_keys=False),
+        key = resolve(node_name, namespace)
+        path.write_text(yaml.safe_dump({key: {"ros__parameters": nest(values)}}, sort_keys=False),
                         encoding="utf-8")
         paths[node_name] = path
     return paths
@@ -237,11 +251,14 @@ def ros_environment(domain_id: int | None = None, log_dir: str | os.PathLike | N
 
 
 def node_command(node_name: str, params_file: str | os.PathLike | None = None,
-                 extra_args: Sequence[str] = ()) -> list[str]:
-    """The command line of a node: the venv's console script, else ``python -m``."""
+                 extra_args: Sequence[str] = (), namespace: str = "/") -> list[str]:
+    """The command line of a node: the venv's console script, else ``python -m``; in
+    ``namespace`` (``-r __ns:=``) unless that is the root."""
     script = Path(sys.executable).parent / node_name
     command = [str(script)] if script.exists() else [sys.executable, "-m", f"edt_tether.nodes.{node_name}"]
-    ros_args = ["--params-file", str(params_file)] if params_file is not None else []
+    namespace = normalize_namespace(namespace)
+    ros_args = ["-r", f"__ns:={namespace}"] if namespace != "/" else []
+    ros_args += ["--params-file", str(params_file)] if params_file is not None else []
     ros_args += list(extra_args)
     return command + (["--ros-args", *ros_args] if ros_args else [])
 
@@ -253,9 +270,10 @@ def _die_with_parent() -> None:
 
 
 def start_node(node_name: str, params_file: str | os.PathLike | None, env: Mapping[str, str],
-               log_dir: str | os.PathLike, extra_args: Sequence[str] = ()) -> NodeProcess:
+               log_dir: str | os.PathLike, extra_args: Sequence[str] = (), namespace: str = "/"
+               ) -> NodeProcess:
     """Start one node; its stdout and stderr go to ``<log_dir>/<node>.log``."""
-    return start_process(node_name, node_command(node_name, params_file, extra_args), env, log_dir)
+    return start_process(node_name, node_command(node_name, params_file, extra_args, namespace), env, log_dir)
 
 
 def start_process(name: str, command: Sequence[str], env: Mapping[str, str], log_dir: str | os.PathLike,
@@ -278,14 +296,15 @@ def respawn(process: NodeProcess, env: Mapping[str, str], log_dir: str | os.Path
 
 
 def start_nodes(params_files: Mapping[str, str | os.PathLike], env: Mapping[str, str],
-                log_dir: str | os.PathLike, extra_args: Mapping[str, Sequence[str]] | None = None
-                ) -> list[NodeProcess]:
+                log_dir: str | os.PathLike, extra_args: Mapping[str, Sequence[str]] | None = None,
+                namespace: str = "/") -> list[NodeProcess]:
     """Start every node of ``params_files`` (node name -> parameter file), each with its
     ``extra_args`` (``--ros-args`` arguments such as remaps)."""
     processes: list[NodeProcess] = []
     try:
         for node_name, path in params_files.items():
-            processes.append(start_node(node_name, path, env, log_dir, (extra_args or {}).get(node_name, ())))
+            processes.append(start_node(node_name, path, env, log_dir, (extra_args or {}).get(node_name, ()),
+                                        namespace))
     except BaseException:
         stop_nodes(processes)
         raise
@@ -321,23 +340,19 @@ def stop_nodes(processes: Sequence[NodeProcess], sigint_timeout_s: float = 5.0,
 class _Observer:
     """The launcher's node: collects the loop's messages by step, and the nodes' diagnostics."""
 
-    def __init__(self, context: Any, state_topic: str | None = None) -> None:
+    def __init__(self, context: Any, state_topic: str | None = None, namespace: str = "/") -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
         from rclpy.node import Node
 
-        from edt_tether.nodes.common import (
-            ACTUATOR_STATE_TOPIC,
-            DIAGNOSTICS_QOS,
-            DIAGNOSTICS_TOPIC,
-            OBSERVER_QOS,
-            RESISTANCE_COMMAND_TOPIC,
-            TETHER_STATE_TOPIC,
-        )
+        from edt_tether.nodes.common import DIAGNOSTICS_QOS, OBSERVER_QOS
 
-        # No parameter services or /rosout: fewer entities for the executor to watch.
-        self.node = Node("edt_launcher", context=context, start_parameter_services=False,
-                         enable_rosout=False)
+        # In the run's namespace: the loop topics resolve there, /diagnostics stays global and
+        # only this run's nodes' statuses (``tether_b/plant_node``) are taken. No parameter
+        # services or /rosout: fewer entities for the executor to watch.
+        self.node = Node(LAUNCHER_NODE, namespace=normalize_namespace(namespace), context=context,
+                         start_parameter_services=False, enable_rosout=False)
+        self._roles = {status_name(name, namespace): name for name in NODE_NAMES}
         self.states: dict[int, tuple[float, float, float, float]] = {}
         #: Res_u the plant integrated over the step before (TetherState.res_u_ohm), by step.
         self.state_res_u: dict[int, float] = {}
@@ -379,11 +394,12 @@ class _Observer:
 
     def _on_diagnostics(self, msg: Any) -> None:
         for status in msg.status:
-            if status.name not in NODE_NAMES:
+            role = self._roles.get(status.name)
+            if role is None:
                 continue
-            self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
-            if status.level == self._error_level and status.name not in self.errors:
-                self.errors[status.name] = status.message
+            self.diagnostics[role] = {kv.key: kv.value for kv in status.values}
+            if status.level == self._error_level and role not in self.errors:
+                self.errors[role] = status.message
 
     def unmatched_topics(self) -> list[str]:
         return [sub.topic_name for sub in self.subscriptions if sub.get_publisher_count() == 0]
@@ -470,7 +486,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                startup_timeout_s: float = STARTUP_TIMEOUT_S,
                parameter_overrides: Mapping[str, Mapping[str, Any]] | None = None,
                progress: bool = False, record_path: str | os.PathLike | None = None,
-               live_status: bool = False, plan: LaunchPlan | None = None) -> LaunchOutcome:
+               live_status: bool = False, plan: LaunchPlan | None = None,
+               namespace: str = "/") -> LaunchOutcome:
     """Run ``scenario`` on the three nodes; see the module docstring.
 
     Parameters
@@ -490,6 +507,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     progress : print start-up milestones to stderr.
     live_status : while the run goes, keep one status line on stderr (sim time, real-time
         factor, distance to the target, Res); for a terminal, not for logs.
+    namespace : the run's ROS namespace: every node, the observer and the recorder resolve the
+        loop topics and the action in it (``/clock`` and ``/diagnostics`` stay global), so runs
+        in different namespaces share a domain.
     record_path : also record the loop topics, /clock and /diagnostics to this MCAP file
         (:class:`edt_tether.tools.record.Recorder` on the observer's node; the plant waits for
         its subscriptions too). The file is finished before this returns, also on errors.
@@ -519,6 +539,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     from edt_tether.nodes.common import close_context, make_executor
 
     # A scenario with no equilibrium fails here, before any process starts.
+    namespace = normalize_namespace(namespace)
     setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario or Scenario())
     scenario = setup.scenario
     plan = plan or LaunchPlan()
@@ -556,14 +577,14 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     recorder = None
     observer = executor = None
     try:
-        observer = _Observer(context, plan.observed_topic("/edt/tether_state"))
+        observer = _Observer(context, plan.observed_topic(TETHER_STATE_TOPIC), namespace)
         if record_path is not None:
-            recorder = _start_recorder(observer.node, record_path, plan)
+            recorder = _start_recorder(observer.node, record_path, plan, namespace)
         executor = make_executor(context)
         executor.add_node(observer.node)
-        injectors = [start_injector(fault, env, log_dir, observers) for fault in plan.injections]
-        processes = start_nodes(write_params_files(parameters, log_dir), env, log_dir,
-                                {name: plan.remaps(name) for name in NODE_NAMES})
+        injectors = [start_injector(fault, env, log_dir, observers, namespace) for fault in plan.injections]
+        processes = start_nodes(write_params_files(parameters, log_dir, namespace), env, log_dir,
+                                {name: plan.remaps(name) for name in NODE_NAMES}, namespace)
         say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes + injectors)}; "
             f"logs in {log_dir}")
 
@@ -704,36 +725,38 @@ def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
             f"Res {res_total:8.2f} ohm ")
 
 
-def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan) -> Any:
+def recorded_topics(plan: LaunchPlan, namespace: str = "/") -> tuple[str, ...]:
+    """The absolute names ``edt launch --record`` records: the loop topics, the viewer topics,
+    /clock, /diagnostics and the raw side of every injected topic."""
+    raw = tuple(fault.raw_topic for fault in plan.injections)
+    relative = (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC, *VIEWER_TOPICS, *raw)
+    return tuple(resolve(name, namespace) for name in relative) + (CLOCK_TOPIC, DIAGNOSTICS_TOPIC)
+
+
+def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan, namespace: str = "/") -> Any:
     """A started :class:`~edt_tether.tools.record.Recorder` of the run's topics on ``node``."""
-    from edt_tether.nodes.common import (
-        ACTUATOR_STATE_TOPIC,
-        CLOCK_TOPIC,
-        DIAGNOSTICS_TOPIC,
-        RESISTANCE_COMMAND_TOPIC,
-        TETHER_STATE_TOPIC,
-    )
     from edt_tether.tools.record import Recorder
 
-    raw = tuple(fault.raw_topic for fault in plan.injections)
-    recorder = Recorder(node, path, (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC,
-                                     CLOCK_TOPIC, DIAGNOSTICS_TOPIC, *raw))
+    recorder = Recorder(node, path, recorded_topics(plan, namespace))
     recorder.start()
     return recorder
 
 
 def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os.PathLike,
-                   observers: int = 0) -> NodeProcess:
-    """``edt inject`` for ``fault``, in its own namespace, parameters from ``inject_<topic>.params.yaml``
-    (``observers``: see :meth:`InjectFault.node_parameters`)."""
+                   observers: int = 0, namespace: str = "/") -> NodeProcess:
+    """``edt inject`` for ``fault``, in its own namespace under the run's, parameters from
+    ``inject_<topic>.params.yaml`` (``observers``: see :meth:`InjectFault.node_parameters`)."""
     from edt_tether.nodes.params import nest
 
-    name = "inject" + fault.topic.replace("/edt", "", 1).replace("/", "_")
+    name = "inject_" + fault.topic.removeprefix("edt/").replace("/", "_")
     path = Path(log_dir) / f"{name}.params.yaml"
-    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(fault.node_parameters(observers))}},
-                                   sort_keys=False), encoding="utf-8")
+    values = fault.node_parameters(observers)
+    values.update(input_topic=resolve(values["input_topic"], namespace),
+                  output_topic=resolve(values["output_topic"], namespace))
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(values)}}, sort_keys=False),
+                    encoding="utf-8")
     command = [sys.executable, "-m", "edt_tether.tools.inject", "--ros-args", "-r",
-               f"__ns:={fault.namespace}", "--params-file", str(path)]
+               f"__ns:={resolve(fault.namespace, namespace)}", "--params-file", str(path)]
     return start_process(f"{name} (edt inject on {fault.topic})", command, env, log_dir, name)
 
 
@@ -782,6 +805,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
                         help="scenario file (Scenario keys; default: the paper's Fig. 8 maneuver)")
     parser.add_argument("--mode", choices=MODES, default="lockstep")
+    parser.add_argument("--namespace", default="/", metavar="NS",
+                        help="ROS namespace of the run: the nodes, the loop topics and the action "
+                        "(/NS/edt/tether_state, /NS/maneuver); /clock and /diagnostics stay global. "
+                        "Runs in different namespaces share a ROS domain (default: /)")
     parser.add_argument("--real-time-factor", type=float, default=DEFAULT_REAL_TIME_FACTOR, metavar="X",
                         help="realtime mode: sim seconds per wall second "
                         f"(default {DEFAULT_REAL_TIME_FACTOR:g})")
@@ -832,6 +859,10 @@ def _main(argv: list[str] | None) -> int:
     if not (math.isfinite(args.timeout) and args.timeout > 0.0):
         parser.error(f"argument --timeout: {args.timeout!r} must be > 0")
     try:
+        namespace = normalize_namespace(args.namespace)
+    except ValueError as error:
+        parser.error(f"argument --namespace: {error}")
+    try:
         scenario, plan = load_launch_file(args.scenario)
         plan = replace(plan, kills=plan.kills + tuple(parse_kill(text) for text in args.kill),
                        on_node_exit=args.on_node_exit or plan.on_node_exit,
@@ -843,7 +874,7 @@ def _main(argv: list[str] | None) -> int:
     try:
         outcome = run_launch(setup, args.mode, args.real_time_factor, args.timeout,
                              log_dir=args.log_dir, progress=not args.json, record_path=args.record,
-                             live_status=sys.stderr.isatty(), plan=plan)
+                             live_status=sys.stderr.isatty(), plan=plan, namespace=namespace)
     except LaunchError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         return error.exit_code

@@ -25,12 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from edt_tether.nodes.common import ACTUATOR_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, TETHER_STATE_TOPIC
+from edt_tether.contract import ACTUATOR_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, TETHER_STATE_TOPIC
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
-#: Topic -> fields read from it (besides header.stamp).
+#: Topic (relative: found in whatever namespace the run had) -> fields read from it (besides
+#: header.stamp).
 TOPIC_FIELDS = {
     TETHER_STATE_TOPIC: ("x_m", "y_m", "tension_n", "res_total_ohm"),
     ACTUATOR_STATE_TOPIC: ("res_u_applied_ohm",),
@@ -81,8 +82,24 @@ def _stamp_s(msg: Any) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+class _Matching:
+    """A topic filter for the MCAP reader (it asks ``topic in topics``)."""
+
+    def __init__(self, match: Any) -> None:
+        self._match = match
+
+    def __contains__(self, topic: object) -> bool:
+        return isinstance(topic, str) and self._match(topic) is not None
+
+    def __iter__(self):  # the reader iterates only a summary's channels; none here
+        return iter(())
+
+
 def read_recording(path: str | Path) -> RecordingSeries:
-    """The samples of :data:`TOPIC_FIELDS` in the MCAP file (or bag directory) ``path``, file order."""
+    """The samples of :data:`TOPIC_FIELDS` in the MCAP file (or bag directory) ``path``, file order.
+
+    The topics are found in the namespace of the first loop topic of the file (``/edt/...`` of
+    a plain run, ``/tether_b/edt/...`` of ``edt launch --namespace tether_b``)."""
     from mcap.exceptions import McapError
     from mcap.reader import NonSeekingReader
     from mcap_ros2.decoder import DecoderFactory
@@ -99,19 +116,32 @@ def read_recording(path: str | Path) -> RecordingSeries:
         raise PlotError(f"{path}: no such file", EXIT_USAGE)
     columns: dict[str, list[list[float]]] = {topic: [] for topic in TOPIC_FIELDS}
     truncated = None
+    namespace: list[str] = []
+
+    def wanted(topic: str) -> str | None:
+        """The relative loop topic of a channel in the file's namespace, else None."""
+        for name in TOPIC_FIELDS:
+            if topic.endswith("/" + name):
+                prefix = topic[:-len(name)]
+                if not namespace:
+                    namespace.append(prefix)
+                return name if prefix == namespace[0] else None
+        return None
+
     with open(path, "rb") as stream:
         reader = NonSeekingReader(stream, decoder_factories=[DecoderFactory()])
         try:
             for _schema, channel, _message, msg in reader.iter_decoded_messages(
-                    topics=list(TOPIC_FIELDS), log_time_order=False):
-                names = TOPIC_FIELDS[channel.topic]
-                columns[channel.topic].append([_stamp_s(msg), *(getattr(msg, name) for name in names)])
+                    topics=_Matching(wanted), log_time_order=False):
+                key = wanted(channel.topic)
+                names = TOPIC_FIELDS[key]
+                columns[key].append([_stamp_s(msg), *(getattr(msg, name) for name in names)])
         except (McapError, struct.error) as error:  # the reader's two ways of meeting a cut file
             if not any(columns.values()):
                 raise PlotError(f"{path} is not a readable MCAP file: {error}") from None
             truncated = f"{type(error).__name__}: {error}"
     if not columns[TETHER_STATE_TOPIC]:
-        raise PlotError(f"{path} holds no {TETHER_STATE_TOPIC} message")
+        raise PlotError(f"{path} holds no /{TETHER_STATE_TOPIC} message")
     topics = {}
     for topic, rows in columns.items():
         table = np.asarray(rows, dtype=float).reshape(len(rows), 1 + len(TOPIC_FIELDS[topic]))
