@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 
 import pytest
 from edt_tether.analysis import claims as rep
@@ -144,16 +145,26 @@ def test_cli_prints_each_verdict_and_the_report_path(monkeypatch: pytest.MonkeyP
                                                     capsys: pytest.CaptureFixture[str]) -> None:
     seen = {}
 
-    def fake(out, quick, progress):
-        seen.update(out=out, quick=quick, progress=progress)
+    def fake(out, quick, progress, threads):
+        seen.update(out=out, quick=quick, progress=progress, threads=threads)
         return [rep.Claim("res_i", "App.", "p", "o", "d", rep.REPRODUCED)]
 
     monkeypatch.setattr(reproduce_module, "reproduce", fake)
     assert cli.main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"]) == 0
-    assert seen == {"out": tmp_path, "quick": True, "progress": False}
+    cores = len(os.sched_getaffinity(0))
+    assert seen == {"out": tmp_path, "quick": True, "progress": False, "threads": cores}
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split() == ["reproduced", "res_i"]
     assert lines[-1] == f"wrote {tmp_path / 'REPORT.md'}"
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--threads", "1"]) == 0
+    assert seen["threads"] == 1
+
+
+def test_cli_rejects_a_bad_thread_count(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exited:
+        cli.main(["reproduce", "--out", str(tmp_path), "--threads", "0"])
+    assert exited.value.code == 2
+    assert "threads" in capsys.readouterr().err
 
 
 def test_progress_logs_quarters_on_a_pipe_and_nothing_when_disabled() -> None:

@@ -16,11 +16,13 @@ without importing numba (0.9 s here) or compiling, while a campaign runs the sam
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import time
 import types
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -140,15 +142,61 @@ def _table(rows: Sequence[tuple]) -> np.ndarray:
     return np.array([flat_fields(row) for row in rows], dtype=float).reshape(len(rows), -1)
 
 
+#: Threads :func:`run` and :func:`run_recorded` split a batch over (see :func:`kernel_threads`).
+_THREADS = 1
+#: A threaded batch is cut into about this many chunks per thread, so that a thread that drew
+#: the long cases does not leave the other idle.
+_CHUNKS_PER_THREAD = 4
+
+
+@contextlib.contextmanager
+def kernel_threads(count: int) -> Iterator[None]:
+    """Run the compiled kernels of :func:`run` and :func:`run_recorded` on ``count`` threads
+    inside the block (default outside: 1, the caller's thread).
+
+    The compiled kernels release the GIL (``nogil``) and every case is independent, so a case's
+    outcome and samples are the same bits whatever the thread count or chunking (test:
+    tests/integration/test_batch_threads.py). A campaign worker keeps 1: its parallelism is the
+    worker processes.
+    """
+    global _THREADS
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError(f"kernel threads = {count!r} must be an integer >= 1")
+    previous, _THREADS = _THREADS, count
+    try:
+        yield
+    finally:
+        _THREADS = previous
+
+
+def _spread(run_table: Callable[..., None], arrays: Sequence[np.ndarray]) -> None:
+    """``run_table(*arrays)`` over consecutive row slices of every array (the input tables, then
+    the outputs, all with one row per case), on the kernel threads."""
+    count = len(arrays[0])
+    threads = min(_THREADS, count)
+    if threads <= 1:
+        run_table(*arrays)
+        return
+    chunk = -(-count // (threads * _CHUNKS_PER_THREAD))
+    with ThreadPoolExecutor(threads) as pool:
+        futures = [pool.submit(run_table, *(array[start:start + chunk] for array in arrays))
+                   for start in range(0, count, chunk)]
+        for future in futures:
+            future.result()
+
+
+def _case_tables(cases: Sequence[PreparedCase]) -> list[np.ndarray]:
+    return [_table([getattr(case, name) for case in cases])
+            for name in ("constants", "law", "law_state", "potentiometer", "plan")]
+
+
 def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     """Every case's outcome row (:data:`edt_tether.model.kernels.OUTCOME_COLUMNS` floats)."""
     out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
     if not cases:
         return out
-    tables = [_table([getattr(case, name) for case in cases])
-              for name in ("constants", "law", "law_state", "potentiometer", "plan")]
     run_table = compiled_kernels().run_table if compiled else kernels.run_table
-    run_table(*tables, out)
+    _spread(run_table, [*_case_tables(cases), out])
     return out
 
 
@@ -175,12 +223,9 @@ def run_recorded(cases: Sequence[PreparedCase],
     for index, case in enumerate(cases):
         groups.setdefault(case.plan.steps, []).append(index)
     for steps, indices in groups.items():
-        chosen = [cases[i] for i in indices]
-        tables = [_table([getattr(case, name) for case in chosen])
-                  for name in ("constants", "law", "law_state", "potentiometer", "plan")]
-        rows = np.empty((len(chosen), kernels.OUTCOME_COLUMNS))
-        buffer = np.full((len(chosen), steps + 1, kernels.SAMPLE_COLUMNS), math.nan)
-        run_table(*tables, rows, buffer)
+        rows = np.empty((len(indices), kernels.OUTCOME_COLUMNS))
+        buffer = np.full((len(indices), steps + 1, kernels.SAMPLE_COLUMNS), math.nan)
+        _spread(run_table, [*_case_tables([cases[i] for i in indices]), rows, buffer])
         for position, index in enumerate(indices):
             out[index] = rows[position]
             samples[index] = buffer[position, :int(rows[position, 0])].copy()

@@ -369,11 +369,20 @@ def _attraction(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity; ``os.cpu_count()`` where that is unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from edt_tether.analysis.reproduce import reproduce
 
     check_output_dir(args.out, "--out")
-    claims = reproduce(Path(args.out), quick=args.quick, progress=not args.no_progress)
+    claims = reproduce(Path(args.out), quick=args.quick, progress=not args.no_progress,
+                       threads=args.threads or available_cores())
     for claim in claims:
         print(f"{claim.verdict:>16}  {claim.claim_id}")
     print(f"wrote {Path(args.out) / 'REPORT.md'}")
@@ -481,6 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", required=True, metavar="DIR")
     rep.add_argument("--quick", action="store_true", help="coarser sweeps (about a minute)")
     rep.add_argument("--no-progress", action="store_true")
+    rep.add_argument("--threads", type=bounded_integer("threads", 1, 256), default=None, metavar="N",
+                     help=f"threads of the compiled kernels (default: the cores, {available_cores()} here)")
     rep.set_defaults(handler=_reproduce)
     for name, (_, _, text) in _TOOLS.items():
         # listed for --help only: main() hands these commands to their own parser

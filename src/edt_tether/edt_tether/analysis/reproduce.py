@@ -26,12 +26,19 @@ from edt_tether.analysis.stages import run_all
 __all__ = ["REPORT_NAME", "reproduce"]
 
 
-def reproduce(out: Path, quick: bool = False, progress: bool = True) -> list[Claim]:
-    """Run the sweeps, write the figures and ``out/REPORT.md``; return the claims."""
+def reproduce(out: Path, quick: bool = False, progress: bool = True, threads: int = 1) -> list[Claim]:
+    """Run the sweeps, write the figures and ``out/REPORT.md``; return the claims.
+
+    ``threads``: threads of the compiled kernels (:func:`edt_tether.batch.kernel_threads`); the
+    results do not depend on it.
+    """
+    from edt_tether import batch
+
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = run_all(quick, progress)
+    with batch.kernel_threads(threads):
+        results = run_all(quick, progress)
     claims = build_claims(results)
     paths = draw_figures(results, out)
     write_report(out, results, claims, paths, time.perf_counter() - started)
