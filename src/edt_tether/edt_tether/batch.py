@@ -289,16 +289,18 @@ def simulation_result(setup: ScenarioSetup, case: PreparedCase, row: np.ndarray,
     """The :class:`~edt_tether.simulation.SimulationResult` a recorded case stands for: its samples,
     failure sentence, infeasible count and hand-over time from the kernel (``setup``'s own
     controller and actuator have not run)."""
-    from edt_tether.control.base import ControlOutput
     from edt_tether.simulation import SimulationResult
 
     ended = outcome(row)
-    result = SimulationResult(setup)
-    for sample in samples:
-        command = ControlOutput(float(sample[5]), int(sample[8]), float(sample[7]), 0.0, bool(sample[9]),
-                                bool(sample[10]))
-        result.record(float(sample[0]), (float(sample[1]), float(sample[2]), float(sample[3]),
-                                         float(sample[4])), command, float(sample[6]))
+    # Column by column, what SimulationResult.record() appends for each sample (Python floats,
+    # ints and bools of the same values), without a Python call per sample.
+    columns = samples.T
+    result = SimulationResult(
+        setup, time_s=columns[0].tolist(), states=list(map(tuple, samples[:, 1:5].tolist())),
+        res_u_commanded_ohm=columns[5].tolist(), res_u_applied_ohm=columns[6].tolist(),
+        x_ref_m=columns[7].tolist(), modes=columns[8].astype(int).tolist(),
+        authority=(columns[9] != 0.0).tolist(), current_limited=(columns[10] != 0.0).tolist(),
+        recorded_totals=ended.totals)
     result.failure = failure_sentence(case, ended)
     result.infeasible_command_count = ended.infeasible_count
     switch = ended.switch_time_s

@@ -52,6 +52,10 @@ class SimulationResult:
     reported_authority_lost: int | None = None
     """Set by a run whose samples do not carry the law's authority flag (a ROS run: the
     controller's count); None: count the samples."""
+    recorded_totals: kernels.RunTotals | None = None
+    """Set by a run that accumulated its totals as it ran, from the same values as its samples
+    (the batch kernel, :func:`edt_tether.batch.simulation_result`); None: :meth:`totals` adds up
+    the samples."""
 
     def record(self, time_s: float, state, command, applied: float) -> None:
         self.time_s.append(time_s)
@@ -76,6 +80,8 @@ class SimulationResult:
 
     def totals(self) -> kernels.RunTotals:
         """The run's running figures over its samples (:func:`edt_tether.model.kernels.add_sample`)."""
+        if self.recorded_totals is not None:
+            return self.recorded_totals
         constants = self.setup.model.constants
         scenario = self.setup.scenario
         window = window_start_s(scenario.controller, scenario.maneuver_time_s)

@@ -14,7 +14,10 @@ The pipeline, one module per concern:
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from edt_tether.analysis.claims import Claim
@@ -37,9 +40,33 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True, threads: in
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    with batch.kernel_threads(threads):
+    with batch.kernel_threads(threads), _results_out_of_cyclic_gc():
         results = run_all(quick, progress)
-    claims = build_claims(results)
-    paths = draw_figures(results, out)
-    write_report(out, results, claims, paths, time.perf_counter() - started)
+    try:
+        claims = build_claims(results)
+        paths = draw_figures(results, out)
+        write_report(out, results, claims, paths, time.perf_counter() - started)
+    finally:
+        gc.unfreeze()
     return claims
+
+
+@contextlib.contextmanager
+def _results_out_of_cyclic_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector while the sweeps build their results, then move
+    what survives to the permanent generation (``gc.freeze``) for the figures.
+
+    The runs' samples are about a million small tuples and lists; each collection the
+    allocations trigger rescans all of them, which cost ~2.5 s of the sweeps and ~1 s of the
+    figures here. Reference counting still frees everything that is not a cycle; the cycles
+    made meanwhile are collected once at the end. Numbers do not depend on it.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.collect()
+        gc.freeze()
+        if was_enabled:
+            gc.enable()
