@@ -112,3 +112,14 @@ def test_report_has_every_claim_figure_and_section(written) -> None:
     for block in re.findall(r"((?:^\|.*\|\n)+)", text, flags=re.M):
         counts = {len(re.split(r"(?<!\\)\|", line)) for line in block.splitlines()}
         assert len(counts) == 1, block[:200]
+
+
+def test_figures_drawn_by_two_processes_are_the_same_files(results, written, tmp_path) -> None:
+    """draw_figures(..., processes=2) forks workers that draw the same PNGs as one process."""
+    one_process, _, _ = written
+    paths = report_figures.draw_figures(results, tmp_path, processes=2)
+    expected = [job.args[-1].name for job in report_figures.figure_jobs(results, tmp_path)]
+    assert [p.name for p in paths] == expected
+    assert set(expected) == {p.name for p in one_process.glob("*.png")} and len(expected) >= 15
+    for path in paths:
+        assert path.read_bytes() == (one_process / path.name).read_bytes(), path.name

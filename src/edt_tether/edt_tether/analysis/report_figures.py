@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 from edt_tether.analysis import design_figures, figures
@@ -42,53 +46,71 @@ FIG4A_SHOWN_OHM = (0.0, 10.0, 30.0, 50.0, 100.0, 150.0, 200.0, 300.0)
 FIG4B_SHOWN_KG = (30.0, 60.0, 90.0, 150.0, 210.0, 300.0)
 
 
-def draw_figures(r: Results, out: Path) -> list[Path]:
-    """Every PNG of the report, in ``out``."""
+#: One figure to draw: a call of a plotting function that returns the PNG's path.
+FigureJob = Callable[[], Path]
+
+
+def draw_figures(r: Results, out: Path, processes: int = 1) -> list[Path]:
+    """Every PNG of the report, in ``out``, drawn by ``processes`` processes (see :func:`draw_jobs`)."""
+    return draw_jobs(figure_jobs(r, out), processes)
+
+
+def figure_jobs(r: Results, out: Path) -> list[FigureJob]:
+    """The report's figures, in the report's order, each as a call that draws it."""
     m = r.maneuvers
-    paths = [
-        figures.fig3(r.fig3, out / "fig3.png"),
-        figures.fig4(
+    jobs = [
+        partial(figures.fig3, r.fig3, out / "fig3.png"),
+        partial(
+            figures.fig4,
             r.family_res_q4,
             FIG4A_SHOWN_OHM,
             "ohm",
             "Fig. 4a: Res_u family (m_A = 30 kg, q4)",
             out / "fig4a.png",
         ),
-        figures.fig4(
+        partial(
+            figures.fig4,
             r.family_mass_q4, FIG4B_SHOWN_KG, "kg", "Fig. 4b: m_A family (Res_u = 0, q4)", out / "fig4b.png"
         ),
-        figures.time_series(
+        partial(
+            figures.time_series,
             [m.fig5],
             "Fig. 5: linear law about 50 ohm from the 10 ohm equilibrium (q4), Res_u >= 0",
             out / "fig5.png",
         ),
-        figures.pole_search(r.poles, out / "fig5_pole_search.png"),
-        figures.time_series(
+        partial(figures.pole_search, r.poles, out / "fig5_pole_search.png"),
+        partial(
+            figures.time_series,
             m.fig6, "Fig. 6: linear law about 120 ohm, 1 m e_r offset", out / "fig6.png", relative=True
         ),
-        figures.fig7(r.fig7[True], r.fig7[False], out / "fig7.png"),
-        figures.time_series([m.fl["fig8"]], "Fig. 8: FL 10 -> 50 ohm (q3), 30,000 s", out / "fig8.png"),
-        figures.time_series([m.fl["fig9"]], "Fig. 9: FL 10 -> 50 ohm (q3), 12,000 s", out / "fig9.png"),
-        figures.time_series([m.fl["fig10"]], "Fig. 10: FL 10 -> 300 ohm (q4), 30,000 s", out / "fig10.png"),
-        figures.fl_trend(
+        partial(figures.fig7, r.fig7[True], r.fig7[False], out / "fig7.png"),
+        partial(figures.time_series, [m.fl["fig8"]], "Fig. 8: FL 10 -> 50 ohm (q3), 30,000 s",
+                out / "fig8.png"),
+        partial(figures.time_series, [m.fl["fig9"]], "Fig. 9: FL 10 -> 50 ohm (q3), 12,000 s",
+                out / "fig9.png"),
+        partial(figures.time_series, [m.fl["fig10"]], "Fig. 10: FL 10 -> 300 ohm (q4), 30,000 s",
+                out / "fig10.png"),
+        partial(
+            figures.fl_trend,
             r.trend_rows,
             {30000.0: PAPER_PEAK_TO_PEAK_M["fig8"], 12000.0: PAPER_PEAK_TO_PEAK_M["fig9"]},
             out / "fl_amplitude_vs_maneuver_time.png",
         ),
-        figures.time_series(
+        partial(
+            figures.time_series,
             m.cross_quadrant, "FL across quadrants (Sec. V): 10 ohm -> 50 ohm", out / "cross_quadrant.png"
         ),
-        figures.time_series(
+        partial(
+            figures.time_series,
             [m.fl["fig8"], m.hybrid],
             "Fig. 8 maneuver: FL vs hybrid (FL, then linear)",
             out / "fig8_hybrid.png",
         ),
     ]
-    paths += _design_figures(r, out)
-    return paths
+    return jobs + _design_figure_jobs(r, out)
 
 
-def _design_figures(r: Results, out: Path) -> list[Path]:
+def _design_figure_jobs(r: Results, out: Path) -> list[FigureJob]:
     """The figures of the design study (none if it did not run)."""
     if r.design is None:
         return []
@@ -97,11 +119,39 @@ def _design_figures(r: Results, out: Path) -> list[Path]:
     for member in design.family:
         radii.setdefault((member.gain, member.quadrant), []).append((member.res_u_ohm, member.radius_m))
     pairs = [(c.label, c.scheduled, c.feedback) for c in design.comparisons if c.scheduled is not None]
-    paths = [figures.time_series(design.fig5_designed, "Fig. 5 maneuver with the designed gain (Res_u >= 0)",
-                                 out / "fig5_designed.png")]
+    jobs = [partial(figures.time_series, design.fig5_designed,
+                    "Fig. 5 maneuver with the designed gain (Res_u >= 0)", out / "fig5_designed.png")]
     for example in r.maps:
-        paths.append(design_figures.attraction_map(example, out / f"attraction_{example.request.gain}.png"))
-    paths.append(design_figures.attraction_family(radii, out / "attraction_family.png"))
+        jobs.append(partial(design_figures.attraction_map, example,
+                            out / f"attraction_{example.request.gain}.png"))
+    jobs.append(partial(design_figures.attraction_family, radii, out / "attraction_family.png"))
     if pairs:
-        paths.append(design_figures.maneuver_comparison(pairs, out / "scheduled_vs_fl.png"))
-    return paths
+        jobs.append(partial(design_figures.maneuver_comparison, pairs, out / "scheduled_vs_fl.png"))
+    return jobs
+
+
+#: The jobs of the running :func:`draw_jobs`, which its forked workers inherit (nothing of the
+#: results is pickled; a worker gets a job's index and returns the path).
+_PENDING: list[FigureJob] = []
+
+
+def _draw_pending(index: int) -> Path:
+    return _PENDING[index]()
+
+
+def draw_jobs(jobs: Sequence[FigureJob], processes: int = 1) -> list[Path]:
+    """Run every job, on ``processes`` forked processes if more than one (where fork exists).
+
+    Each figure is drawn by the same code on its own Agg canvas either way, so the PNGs are the
+    same files; the report's ~20 figures take ~4.5 s in one process here.
+    """
+    if processes <= 1 or len(jobs) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [job() for job in jobs]
+    _PENDING[:] = jobs
+    try:
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(min(processes, len(jobs)), mp_context=context) as pool:
+            futures = [pool.submit(_draw_pending, index) for index in range(len(jobs))]
+            return [future.result() for future in futures]
+    finally:
+        _PENDING.clear()

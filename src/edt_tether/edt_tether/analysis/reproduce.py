@@ -32,7 +32,8 @@ __all__ = ["REPORT_NAME", "reproduce"]
 def reproduce(out: Path, quick: bool = False, progress: bool = True, threads: int = 1) -> list[Claim]:
     """Run the sweeps, write the figures and ``out/REPORT.md``; return the claims.
 
-    ``threads``: threads of the compiled kernels (:func:`edt_tether.batch.kernel_threads`); the
+    ``threads``: threads of the compiled kernels (:func:`edt_tether.batch.kernel_threads`) and
+    processes that draw the figures (:func:`~edt_tether.analysis.report_figures.draw_jobs`); the
     results do not depend on it.
     """
     from edt_tether import batch
@@ -44,7 +45,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True, threads: in
         results = run_all(quick, progress)
     try:
         claims = build_claims(results)
-        paths = draw_figures(results, out)
+        paths = draw_figures(results, out, threads)
         write_report(out, results, claims, paths, time.perf_counter() - started)
     finally:
         gc.unfreeze()
