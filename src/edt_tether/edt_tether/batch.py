@@ -185,9 +185,18 @@ def _spread(run_table: Callable[..., None], arrays: Sequence[np.ndarray]) -> Non
             future.result()
 
 
+#: The fields of a PreparedCase the kernels read, in the order of run_table's arguments.
+_KERNEL_INPUTS = ("constants", "law", "law_state", "potentiometer", "plan")
+
+
 def _case_tables(cases: Sequence[PreparedCase]) -> list[np.ndarray]:
-    return [_table([getattr(case, name) for case in cases])
-            for name in ("constants", "law", "law_state", "potentiometer", "plan")]
+    return [_table([getattr(case, name) for case in cases]) for name in _KERNEL_INPUTS]
+
+
+def kernel_input_bytes(case: PreparedCase) -> bytes:
+    """Everything the kernels read of a case, as bytes: two cases with the same bytes have the
+    same outcome row and samples (the kernels are deterministic functions of their inputs)."""
+    return np.array(flat_fields(tuple(getattr(case, name) for name in _KERNEL_INPUTS)), dtype=float).tobytes()
 
 
 def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:

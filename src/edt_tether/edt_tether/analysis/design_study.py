@@ -25,7 +25,7 @@ from edt_tether.analysis.maneuvers import (
 )
 from edt_tether.control import design, domain
 from edt_tether.control.linear import linear_law
-from edt_tether.control.scheduled import probe_scenarios, verified_radius_m
+from edt_tether.control.scheduled import PROBE_DIRECTIONS, PROBE_RADII_M, probe_scenarios, verified_radius_m
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario
 
@@ -83,23 +83,48 @@ def _hold(res_u_ohm: float, quadrant: int, gain: str) -> Scenario:
                     linear_gain=gain)
 
 
-def _probe_radii(cases: Sequence[Sequence]) -> list[float]:
-    """The verified radius of every probe set (each a list of prepared cases), in one batch."""
+#: Probe rings of each round of :func:`_probe_radii` (ring indices into PROBE_RADII_M, from, to);
+#: the centre probe runs in the first round.
+RING_ROUNDS = ((0, 3), (3, 5), (5, len(PROBE_RADII_M)))
+
+
+def _ring_probes(first_ring: int, last_ring: int) -> range:
+    """Positions, in :func:`probe_scenarios`' order, of the probes of rings [first, last)."""
+    return range(1 + first_ring * PROBE_DIRECTIONS if first_ring else 0, 1 + last_ring * PROBE_DIRECTIONS)
+
+
+def _probe_radii(cases: Sequence[Sequence], known: dict[bytes, np.ndarray] | None = None) -> list[float]:
+    """The verified radius of every probe set (each a list of prepared cases, in the order of
+    :func:`probe_scenarios`), ring by ring on the batch engine.
+
+    The radius is the largest ring out to which every probe settled, so once a ring has an
+    unsettled probe the larger rings cannot change it: they run in later rounds
+    (:data:`RING_ROUNDS`) for the sets that are still whole only, and count as unsettled
+    otherwise. ``known`` (kernel input bytes -> outcome row, filled here) runs a case whose
+    kernel inputs another case already had only once: equal inputs, equal outcome. Both give
+    the radii of running every probe (test_design_probes).
+    """
     from edt_tether import batch
 
-    flat = [case for cases_of_set in cases for case in cases_of_set]
-    rows = batch.run(flat)
-    settled = [domain.verdict(batch.summary(case, row)).settled for case, row in zip(flat, rows, strict=True)]
-    radii, position = [], 0
-    for cases_of_set in cases:
-        radii.append(verified_radius_m(settled[position:position + len(cases_of_set)]))
-        position += len(cases_of_set)
-    return radii
+    known = {} if known is None else known
+    settled = [[False] * len(cases_of_set) for cases_of_set in cases]
+    whole = list(range(len(cases)))
+    for first_ring, last_ring in RING_ROUNDS:
+        positions = [(s, p) for s in whole for p in _ring_probes(first_ring, last_ring)]
+        keys = [batch.kernel_input_bytes(cases[s][p]) for s, p in positions]
+        missing = {key: cases[s][p] for key, (s, p) in zip(keys, positions, strict=True) if key not in known}
+        known.update(zip(missing, batch.run(list(missing.values())), strict=True))
+        for key, (s, p) in zip(keys, positions, strict=True):
+            settled[s][p] = domain.verdict(batch.summary(cases[s][p], known[key])).settled
+        whole = [s for s in whole if all(settled[s][:1 + last_ring * PROBE_DIRECTIONS])]
+    return [verified_radius_m(flags) for flags in settled]
 
 
-def gain_search(quick: bool, tick: Tick | None = None) -> list[SearchRow]:
+def gain_search(quick: bool, tick: Tick | None = None,
+                known: dict[bytes, np.ndarray] | None = None) -> list[SearchRow]:
     """Every candidate (a, rho) of :func:`edt_tether.control.design.lqr_gain`, scored on
-    attraction probes (:mod:`edt_tether.control.scheduled`'s rings) about each search equilibrium."""
+    attraction probes (:mod:`edt_tether.control.scheduled`'s rings) about each search equilibrium
+    (``known``: outcomes of earlier probes, see :func:`_probe_radii`)."""
     from edt_tether import batch
 
     keys = [(r, q) for r in _search_res_u(quick) for q in (3, 4)]
@@ -111,7 +136,7 @@ def gain_search(quick: bool, tick: Tick | None = None) -> list[SearchRow]:
             law = linear_law(cases[0].target, gain)
             sets.append([case._replace(law=law) for case in cases])
             labels.append((degree, weight, res_u, quadrant))
-    radii = _probe_radii(sets)
+    radii = _probe_radii(sets, known)
     rows: dict[tuple[float, float], dict[tuple[float, int], float]] = {}
     for (degree, weight, res_u, quadrant), radius in zip(labels, radii, strict=True):
         rows.setdefault((degree, weight), {})[(res_u, quadrant)] = radius
@@ -130,13 +155,15 @@ class FamilyDomain:
     radius_m: float
 
 
-def family_domains(quick: bool, tick: Tick | None = None) -> list[FamilyDomain]:
-    """The linear law's verified radius along the Res_u family, both quadrants, both gains."""
+def family_domains(quick: bool, tick: Tick | None = None,
+                   known: dict[bytes, np.ndarray] | None = None) -> list[FamilyDomain]:
+    """The linear law's verified radius along the Res_u family, both quadrants, both gains
+    (``known``: outcomes of earlier probes, e.g. the search's, see :func:`_probe_radii`)."""
     from edt_tether import batch
 
     keys = [(r, q, g) for g in ("poles", "designed") for q in (3, 4) for r in family_res_u(quick)]
     sets = [[batch.prepare(s) for s in probe_scenarios(_hold(r, q, g), r, r)] for r, q, g in keys]
-    radii = _probe_radii(sets)
+    radii = _probe_radii(sets, known)
     if tick is not None:
         for _ in keys:
             tick()
@@ -275,9 +302,12 @@ def run_design_maneuvers(runner: ScenarioRunner, quick: bool, tick: Tick | None 
 
 def run_design_study(runner: ScenarioRunner, quick: bool, stage: Callable) -> DesignResults:
     """The design study's stages under the report's progress bars (``stage(name, total, work)``)."""
-    search = stage("designed-gain search", search_run_count(quick), lambda tick: gain_search(quick, tick))
+    # The search's probes of the chosen (a, rho) are the family's designed-gain probes there.
+    known: dict[bytes, np.ndarray] = {}
+    search = stage("designed-gain search", search_run_count(quick),
+                   lambda tick: gain_search(quick, tick, known))
     family = stage("domains along the family", family_run_count(quick),
-                   lambda tick: family_domains(quick, tick))
+                   lambda tick: family_domains(quick, tick, known))
     fig5, comparisons, current, limited = stage(
         "design maneuvers", 1, lambda tick: run_design_maneuvers(runner, quick, tick))
     return DesignResults(search, family, fig5, comparisons, current, limited)
