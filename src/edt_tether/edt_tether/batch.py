@@ -16,11 +16,13 @@ without importing numba (0.9 s here) or compiling, while a campaign runs the sam
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import time
 import types
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -140,15 +142,70 @@ def _table(rows: Sequence[tuple]) -> np.ndarray:
     return np.array([flat_fields(row) for row in rows], dtype=float).reshape(len(rows), -1)
 
 
+#: Threads :func:`run` and :func:`run_recorded` split a batch over (see :func:`kernel_threads`).
+_THREADS = 1
+#: A threaded batch is cut into about this many chunks per thread, so that a thread that drew
+#: the long cases does not leave the other idle.
+_CHUNKS_PER_THREAD = 4
+
+
+@contextlib.contextmanager
+def kernel_threads(count: int) -> Iterator[None]:
+    """Run the compiled kernels of :func:`run` and :func:`run_recorded` on ``count`` threads
+    inside the block (default outside: 1, the caller's thread).
+
+    The compiled kernels release the GIL (``nogil``) and every case is independent, so a case's
+    outcome and samples are the same bits whatever the thread count or chunking (test:
+    tests/integration/test_batch_threads.py). A campaign worker keeps 1: its parallelism is the
+    worker processes.
+    """
+    global _THREADS
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError(f"kernel threads = {count!r} must be an integer >= 1")
+    previous, _THREADS = _THREADS, count
+    try:
+        yield
+    finally:
+        _THREADS = previous
+
+
+def _spread(run_table: Callable[..., None], arrays: Sequence[np.ndarray]) -> None:
+    """``run_table(*arrays)`` over consecutive row slices of every array (the input tables, then
+    the outputs, all with one row per case), on the kernel threads."""
+    count = len(arrays[0])
+    threads = min(_THREADS, count)
+    if threads <= 1:
+        run_table(*arrays)
+        return
+    chunk = -(-count // (threads * _CHUNKS_PER_THREAD))
+    with ThreadPoolExecutor(threads) as pool:
+        futures = [pool.submit(run_table, *(array[start:start + chunk] for array in arrays))
+                   for start in range(0, count, chunk)]
+        for future in futures:
+            future.result()
+
+
+#: The fields of a PreparedCase the kernels read, in the order of run_table's arguments.
+_KERNEL_INPUTS = ("constants", "law", "law_state", "potentiometer", "plan")
+
+
+def _case_tables(cases: Sequence[PreparedCase]) -> list[np.ndarray]:
+    return [_table([getattr(case, name) for case in cases]) for name in _KERNEL_INPUTS]
+
+
+def kernel_input_bytes(case: PreparedCase) -> bytes:
+    """Everything the kernels read of a case, as bytes: two cases with the same bytes have the
+    same outcome row and samples (the kernels are deterministic functions of their inputs)."""
+    return np.array(flat_fields(tuple(getattr(case, name) for name in _KERNEL_INPUTS)), dtype=float).tobytes()
+
+
 def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     """Every case's outcome row (:data:`edt_tether.model.kernels.OUTCOME_COLUMNS` floats)."""
     out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
     if not cases:
         return out
-    tables = [_table([getattr(case, name) for case in cases])
-              for name in ("constants", "law", "law_state", "potentiometer", "plan")]
     run_table = compiled_kernels().run_table if compiled else kernels.run_table
-    run_table(*tables, out)
+    _spread(run_table, [*_case_tables(cases), out])
     return out
 
 
@@ -175,12 +232,9 @@ def run_recorded(cases: Sequence[PreparedCase],
     for index, case in enumerate(cases):
         groups.setdefault(case.plan.steps, []).append(index)
     for steps, indices in groups.items():
-        chosen = [cases[i] for i in indices]
-        tables = [_table([getattr(case, name) for case in chosen])
-                  for name in ("constants", "law", "law_state", "potentiometer", "plan")]
-        rows = np.empty((len(chosen), kernels.OUTCOME_COLUMNS))
-        buffer = np.full((len(chosen), steps + 1, kernels.SAMPLE_COLUMNS), math.nan)
-        run_table(*tables, rows, buffer)
+        rows = np.empty((len(indices), kernels.OUTCOME_COLUMNS))
+        buffer = np.full((len(indices), steps + 1, kernels.SAMPLE_COLUMNS), math.nan)
+        _spread(run_table, [*_case_tables([cases[i] for i in indices]), rows, buffer])
         for position, index in enumerate(indices):
             out[index] = rows[position]
             samples[index] = buffer[position, :int(rows[position, 0])].copy()
@@ -244,16 +298,18 @@ def simulation_result(setup: ScenarioSetup, case: PreparedCase, row: np.ndarray,
     """The :class:`~edt_tether.simulation.SimulationResult` a recorded case stands for: its samples,
     failure sentence, infeasible count and hand-over time from the kernel (``setup``'s own
     controller and actuator have not run)."""
-    from edt_tether.control.base import ControlOutput
     from edt_tether.simulation import SimulationResult
 
     ended = outcome(row)
-    result = SimulationResult(setup)
-    for sample in samples:
-        command = ControlOutput(float(sample[5]), int(sample[8]), float(sample[7]), 0.0, bool(sample[9]),
-                                bool(sample[10]))
-        result.record(float(sample[0]), (float(sample[1]), float(sample[2]), float(sample[3]),
-                                         float(sample[4])), command, float(sample[6]))
+    # Column by column, what SimulationResult.record() appends for each sample (Python floats,
+    # ints and bools of the same values), without a Python call per sample.
+    columns = samples.T
+    result = SimulationResult(
+        setup, time_s=columns[0].tolist(), states=list(map(tuple, samples[:, 1:5].tolist())),
+        res_u_commanded_ohm=columns[5].tolist(), res_u_applied_ohm=columns[6].tolist(),
+        x_ref_m=columns[7].tolist(), modes=columns[8].astype(int).tolist(),
+        authority=(columns[9] != 0.0).tolist(), current_limited=(columns[10] != 0.0).tolist(),
+        recorded_totals=ended.totals)
     result.failure = failure_sentence(case, ended)
     result.infeasible_command_count = ended.infeasible_count
     switch = ended.switch_time_s
