@@ -12,7 +12,7 @@
   subscribes to the three loop topics (the launcher's observer).
 - lockstep, the three nodes alone (the targets apply here): the paper's Fig. 8 scenario (fl,
   10 -> 50 ohm, quadrant 3, 60,000 s at a 10 s period: 6,001 control steps) on the three real
-  nodes started as ``edt launch`` starts them, with ``observer_count: 0``: the plant's RK4
+  nodes started by themselves (``autostart``, nobody else on the loop topics): the plant's RK4
   period, the controller's exact Eq. (33) solve, the actuator model and every message check, on
   the same three processes and hops as the relay. The plant reports its own rate and end
   state on /diagnostics; the run counts only if it reached the last step at the offline
@@ -255,7 +255,7 @@ def _final_gap_m(final_state: tuple[float, ...], offline: tuple[float, ...]) -> 
 
 
 def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> tuple[float, float]:
-    """Control steps per second of the three nodes alone (``observer_count: 0``) on Fig. 8:
+    """Control steps per second of the three nodes alone (autostart, no observer) on Fig. 8:
     ``(closed loop, from state 0)``.
 
     Started as ``edt launch`` starts them, with nobody on the loop topics: the rates and the end
@@ -305,7 +305,7 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, DIAGNOSTICS_QOS)
         executor = make_executor(context)
         executor.add_node(node)
-        parameters = node_parameters(scenario, "lockstep", observer_count=0)
+        parameters = node_parameters(scenario, "lockstep")
         processes = start_nodes(write_params_files(parameters, log_dir), ros_environment(domain_id, log_dir),
                                 log_dir)
         deadline = time.monotonic() + LOCKSTEP_TIMEOUT_S

@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> dict:
     env = launcher.ros_environment(args.domain_id, log_dir)
     os.environ.update(ROS_DOMAIN_ID=env["ROS_DOMAIN_ID"], ROS_LOG_DIR=env["ROS_LOG_DIR"],
                       ROS_AUTOMATIC_DISCOVERY_RANGE=env["ROS_AUTOMATIC_DISCOVERY_RANGE"])
-    parameters = launcher.node_parameters(scenario, "realtime", args.real_time_factor, observer_count=1)
+    parameters = launcher.node_parameters(scenario, "realtime", args.real_time_factor)
     files = launcher.write_params_files(parameters, log_dir)
     windows: list[Window] = []
     rss_samples: dict[str, list[tuple[float, int]]] = {}

@@ -381,9 +381,9 @@ def start_loop(bed: RosTestBed, scenario: Any, plant: dict[str, Any] | None = No
                actuator: dict[str, Any] | None = None) -> Loop:
     """Start plant, controller and actuator for ``scenario``; the probe records all loop topics.
 
-    The probe takes the launcher's place as the plant's one observer (``observer_count`` 1), so
-    the plant steps only once the probe is subscribed to every loop topic and the probe sees
-    every step from step 0.
+    The probe takes the launcher's place as the nodes' lifecycle manager and observer: the
+    nodes start with ``autostart: false``, and :func:`bring_up` activates them once every loop
+    writer has matched the probe too, so the probe sees every step from step 0.
     """
     probe = bed.probe()
     states = probe.record(TETHER_STATE_TOPIC, TetherState)
@@ -391,5 +391,22 @@ def start_loop(bed: RosTestBed, scenario: Any, plant: dict[str, Any] | None = No
     actuator_states = probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
     diagnostics = probe.watch_diagnostics()
     params = write_params_files(bed.tmp_path, scenario, plant, controller, actuator)
-    nodes = [bed.processes.start_node(name, params[name]) for name in launcher.NODE_NAMES]
+    nodes = [bed.processes.start_node(name, params[name], launcher.MANAGED_ARGS)
+             for name in launcher.NODE_NAMES]
+    bring_up(probe, diagnostics, bed.processes)
     return Loop(probe, *nodes, states, commands, actuator_states, diagnostics)
+
+
+def bring_up(probe: RosProbe, diagnostics: dict[str, dict[str, str]], processes: Processes,
+             names: Sequence[str] = launcher.NODE_NAMES, observers: int | dict[str, int] = 1,
+             timeout_s: float = START_TIMEOUT_S) -> None:
+    """Configure and activate ``names`` (started with ``autostart: false``) through their
+    lifecycle services, as ``edt launch`` does, once each loop writer has matched the next node
+    and ``observers`` readers of the probe (per node, or the same for each); ``diagnostics`` is the probe's
+    :meth:`RosProbe.watch_diagnostics`."""
+    from edt_tether.tools.lifecycle import BringUp, LifecycleClients
+
+    clients = LifecycleClients(probe.node, names)
+    counts = observers if isinstance(observers, dict) else dict.fromkeys(names, observers)
+    manager = BringUp(clients, names, lambda: diagnostics, {name: 1 + counts.get(name, 0) for name in names})
+    wait_until(manager.poll, timeout_s, "the lifecycle bring-up", processes)

@@ -54,7 +54,7 @@ EXIT_CONFIG = 2
 class _Loop:
     """The test's side of the loop: states out, commands and the controller's /diagnostics in."""
 
-    def __init__(self, ros: Any) -> None:
+    def __init__(self, ros: Any, record_commands: bool = True) -> None:
         self.ros = ros
         self.setup = build(Scenario())
         start = self.setup.start
@@ -62,13 +62,19 @@ class _Loop:
         self.res_i_ohm = self.setup.model.inherent_resistance_ohm
         self.evaluation = self.setup.model.evaluate(start.x_m, start.y_m, 0.0, 0.0, start.res_total_ohm)
         self.probe = ros.probe()
-        self.commands = self.probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
+        self.commands: list[ResistanceCommand] = []
+        if record_commands:
+            self.record_commands()
         self.statuses: list[DiagnosticStatus] = []
         self.probe.node.create_subscription(
             DiagnosticArray, DIAGNOSTICS_TOPIC,
             lambda array: self.statuses.extend(s for s in array.status if s.name == NODE), DIAGNOSTICS_QOS)
         self.publisher = self.probe.publisher(TETHER_STATE_TOPIC, TetherState)
         self.sent: list[TetherState] = []
+
+    def record_commands(self) -> None:
+        """Subscribe the command reader (the loop's next node)."""
+        self.commands = self.probe.record(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
 
     def state(self, step: int, status: int = TetherState.STATUS_OK, status_message: str = "",
               applied_offset_ohm: float = 0.0, x_offset_m: float = 0.0) -> TetherState:

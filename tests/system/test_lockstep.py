@@ -70,3 +70,22 @@ def test_plant_reports_its_rate_with_and_without_the_first_round_trip(ros) -> No
     assert 0.0 < loop_wall_s <= wall_s - 2 * JOIN_SETTLE_S
     assert float(values["closed_loop_steps_per_s"]) == pytest.approx(steps / loop_wall_s, rel=1e-12)
     assert float(values["steps_per_s"]) == pytest.approx(steps / wall_s, rel=1e-12)
+
+
+@pytest.mark.parametrize("values", [
+    {"controller": "scheduled", "linear_gain": "designed"},
+    {"controller": "hybrid", "linear_gain": "designed"},
+], ids=["scheduled", "hybrid-designed"])
+def test_controller_laws_in_lockstep_equal_the_offline_run(ros, monkeypatch: pytest.MonkeyPatch,
+                                                          values: dict) -> None:
+    """The controller node flies ``controller: scheduled`` and ``linear_gain: designed`` as
+    simulate() does (issue 12): the same trajectory, bit for bit."""
+    scenario = Scenario.from_dict({"duration_s": 20000.0, "maneuver_time_s": 10000.0, **values})
+    monkeypatch.setenv(TAG_VARIABLE, ros.tag)
+    outcome = run_launch(scenario, domain_id=ros.domain_id, log_dir=ros.tmp_path / "launch", timeout_s=240.0)
+    offline = simulate(scenario)
+    assert outcome.summary["missing_steps"] == 0
+    assert outcome.result.time_s == offline.time_s
+    assert np.array_equal(outcome.result.state_array, offline.state_array)
+    assert outcome.result.res_u_applied_ohm == offline.res_u_applied_ohm
+    assert outcome.summary["hybrid_switch_time_s"] == offline.summary()["hybrid_switch_time_s"]

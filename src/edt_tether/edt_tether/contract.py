@@ -99,6 +99,17 @@ def relative(name: str) -> str:
     return name[1:] if name.startswith("/edt/") else name
 
 
+def clock_topic(namespace: str | None = "/") -> str:
+    """The sim-time clock of a run in ``namespace``: ``/clock`` in the root namespace,
+    ``/<ns>/clock`` in another (``edt launch --namespace`` remaps the nodes' ``/clock`` there).
+
+    Two tethers in one domain run on different sim times: with one ``/clock`` each
+    ``use_sim_time`` node would jump between both (the actuator watchdog tripped on the other
+    tether's time, seen in the two-namespace system test)."""
+    namespace = normalize_namespace(namespace)
+    return CLOCK_TOPIC if namespace == "/" else f"{namespace}{CLOCK_TOPIC}"
+
+
 def status_name(node_name: str, namespace: str | None = "/") -> str:
     """The /diagnostics status name of a node: its fully qualified name without the leading ``/``."""
     return resolve(node_name, namespace)[1:]

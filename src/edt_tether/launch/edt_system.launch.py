@@ -1,61 +1,81 @@
-"""Start plant_node, controller_node and actuator_node with the package's parameter files.
+"""Start plant_node, controller_node and actuator_node as managed nodes, driven by lifecycle events.
 
 For ROS 2 installations (``ros2 launch edt_tether edt_system.launch.py``); the pip install has
 no ``launch``/``launch_ros`` and uses ``edt launch`` instead, which starts the same console
-scripts with the same YAML files. Arguments:
+scripts with the same YAML files and drives the same transitions through the lifecycle
+services. Arguments:
 
 - ``mode`` (lockstep | realtime) and ``real_time_factor``: plant parameters;
 - ``scenario``: optional path to a scenario YAML (keys of ``edt_tether.scenario.Scenario``, e.g.
   ``share/edt_tether/scenarios/fig8.yaml``); its values override the config files, mapped to node
   parameters by the same function ``edt launch`` uses;
-- ``observer_count``: readers besides the loop's own (a ``ros2 bag record``, a
-  ``ros2 topic echo``) that every node's loop writer must have matched before its first
-  sample, so that they see every step from step 0.
+- ``namespace``: ROS namespace of the three nodes, their loop topics and the ``maneuver``
+  action (``/clock`` and ``/diagnostics`` stay global); two launches with different
+  namespaces share a domain.
 
 Each node loads ``share/edt_tether/config/<node>.yaml`` first (its defaults: the paper's Fig. 8
-maneuver). A node that exits ends the launch, as ``edt launch`` does.
+maneuver) and starts with ``autostart: false``; the launch file emits the ``configure``
+transition of each node at start and ``activate`` once the node reaches ``inactive``
+(``OnStateTransition``). The plant steps once its loop peers have matched, so the order of the
+activations does not matter; an observer that must see step 0 (``ros2 bag record``) is started
+before the launch. A node that exits ends the launch, as ``edt launch`` does.
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler, Shutdown
+from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
+from launch_ros.actions import LifecycleNode
+from launch_ros.event_handlers import OnStateTransition
+from launch_ros.events.lifecycle import ChangeState
+from lifecycle_msgs.msg import Transition
 
 PACKAGE = "edt_tether"
 NODES = ("plant_node", "controller_node", "actuator_node")
 
 
+def _transition(node, transition_id):
+    return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node),
+                                       transition_id=transition_id))
+
+
 def _nodes(context, *args, **kwargs):
-    """The three Node actions, with the scenario's values if a scenario file is given."""
+    """The three LifecycleNode actions and their configure / activate events."""
     config_dir = os.path.join(get_package_share_directory(PACKAGE), "config")
     mode = LaunchConfiguration("mode").perform(context)
     real_time_factor = float(LaunchConfiguration("real_time_factor").perform(context))
-    observer_count = int(LaunchConfiguration("observer_count").perform(context))
+    namespace = LaunchConfiguration("namespace").perform(context)
     scenario_path = LaunchConfiguration("scenario").perform(context)
     overrides = {name: {} for name in NODES}
     if scenario_path:
         from edt_tether.tools.launcher import load_scenario, node_parameters
 
-        overrides = node_parameters(load_scenario(scenario_path), mode, real_time_factor,
-                                    observer_count)
+        overrides = node_parameters(load_scenario(scenario_path), mode, real_time_factor)
     overrides["plant_node"].update(mode=mode, real_time_factor=real_time_factor)
+    actions = []
     for name in NODES:
-        overrides[name]["observer_count"] = observer_count
-    return [
-        Node(
+        node = LifecycleNode(
             package=PACKAGE,
             executable=name,
             name=name,
+            namespace=namespace,
             output="screen",
             emulate_tty=True,
-            parameters=[os.path.join(config_dir, name.removesuffix("_node") + ".yaml"), overrides[name]],
+            parameters=[os.path.join(config_dir, name.removesuffix("_node") + ".yaml"),
+                        {**overrides[name], "autostart": False}],
             on_exit=Shutdown(reason=f"{name} exited"),
         )
-        for name in NODES
-    ]
+        actions += [
+            node,
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=node, goal_state="inactive",
+                entities=[_transition(node, Transition.TRANSITION_ACTIVATE)])),
+            _transition(node, Transition.TRANSITION_CONFIGURE),
+        ]
+    return actions
 
 
 def generate_launch_description():
@@ -67,7 +87,7 @@ def generate_launch_description():
                               description="realtime mode: sim seconds per wall-clock second"),
         DeclareLaunchArgument("scenario", default_value="",
                               description="scenario YAML (Scenario keys); empty: the config files"),
-        DeclareLaunchArgument("observer_count", default_value="0",
-                              description="extra readers each node's writer must match first"),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="ROS namespace of the nodes, loop topics and action"),
         OpaqueFunction(function=_nodes),
     ])

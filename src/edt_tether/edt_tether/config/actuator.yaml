@@ -2,6 +2,7 @@
 # Default: the ideal actuator of the paper, wiper at the start equilibrium's 10 ohm.
 actuator_node:
   ros__parameters:
+    autostart: true                      # configure + activate at start-up (false: wait for a lifecycle manager, as edt launch)
     use_sim_time: true
     actuator: ideal                      # ideal | potentiometer
     potentiometer:                       # used when actuator is potentiometer
@@ -18,5 +19,4 @@ actuator_node:
     safe_behaviour: hold                 # hold | ramp (to safe_res_u_ohm)
     safe_res_u_ohm: 10.0                 # ramp target: the Fig. 8 start equilibrium's Res_u [ohm]
     join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
-    observer_count: 0                    # extra readers (launcher, recorder) to match before the first answer
     diagnostics_period_s: 1.0            # [s] wall time

@@ -2,18 +2,21 @@
 # Defaults: the paper's Fig. 8 maneuver (feedback linearization, 10 -> 50 ohm, quadrant 3).
 controller_node:
   ros__parameters:
+    autostart: true                      # configure + activate at start-up (false: wait for a lifecycle manager, as edt launch)
     use_sim_time: true
-    controller: fl                       # linear | fl | hybrid
+    controller: fl                       # linear | fl | hybrid | scheduled
     from_res_u_ohm: 10.0                 # Res_u of the start equilibrium [ohm]
     quadrant: 3                          # quadrant of the start equilibrium
     to_res_u_ohm: 50.0                   # Res_u of the target equilibrium [ohm]
     to_quadrant: 0                       # 0: same as quadrant; 3 or 4
     maneuver_time_s: 30000.0             # duration of the reference x_Ad(t) [s]
     poles_per_s: [-0.0025, -0.002, -0.0015, -0.001]  # linear law, Sec. IV [1/s]
+    linear_gain: poles                   # poles (placed at poles_per_s) | designed (LQR, docs/control.md)
     k1_per_s: 0.01                       # K1 of Eq. (32) [1/s]
     k2_per_s2: 2.5e-05                   # K2 of Eq. (32) [1/s^2]
     implicit_fl: true                    # solve Eq. (33) exactly
     switch_radius_m: 500.0               # hybrid switching ball [m]
+    schedule_margin: 0.5                 # scheduled: switch inside this fraction of the verified ball
     divergence_error_m: 3000.0           # stop beyond initial distance + this [m]
     convergence_x_tolerance_m: 1.0       # Maneuver goal success: |x - x*| [m]
     convergence_y_bound_m: 1000.0        # Maneuver goal success: |y - y*| [m]
@@ -26,7 +29,6 @@ controller_node:
     actuator_mismatch_ohm: 1.0           # |commanded - applied| beyond this is a mismatch [ohm]
     actuator_mismatch_time_s: 300.0      # a mismatch this long is ERROR (0: check off) [s sim]
     join_settle_s: 0.2                   # [s] wall: hold the first samples, answer the newest
-    observer_count: 0                    # extra readers (launcher, recorder) to match before the first answer
     diagnostics_period_s: 1.0            # [s] wall time
     # Physical parameters of the tether system (read-only; defaults: the paper, Sec. III and Appendix)
     tether:

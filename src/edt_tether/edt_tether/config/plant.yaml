@@ -2,6 +2,7 @@
 # Defaults: the paper's Fig. 8 maneuver (start at the Res_u = 10 ohm equilibrium, quadrant 3).
 plant_node:
   ros__parameters:
+    autostart: true                      # configure + activate at start-up (false: wait for a lifecycle manager, as edt launch)
     mode: lockstep                       # lockstep | realtime
     real_time_factor: 1000.0             # realtime mode: sim seconds per wall second
     duration_s: 60000.0                  # 30,000 s maneuver + 30,000 s settle [s]
@@ -10,9 +11,9 @@ plant_node:
     from_res_u_ohm: 10.0                 # Res_u of the start equilibrium [ohm]
     quadrant: 3                          # quadrant of the start equilibrium
     initial_offset_m: [0.0, 0.0]         # (dx, dy) of A from the start equilibrium [m]
-    observer_count: 0                    # extra subscribers (launcher, recorder) to wait for
     start_delay_s: 0.5                   # wall time from 'all matched' to the first step [s]
     clock_max_rate_hz: 100.0             # at most this many /clock per wall second (0: every step) [Hz]
+    viewer_max_rate_hz: -1.0             # viewer topics per wall second (0: every state; -1: lockstep every state, realtime 10) [Hz]
     near_straight_tension_ratio: 0.9     # status NEAR_STRAIGHT above this fraction of yield load
     near_zero_current_a: 1.0e-06         # status NEAR_ZERO_CURRENT below this |I| [A]
     lockstep_timeout_s: 5.0              # lockstep: advance with the last applied value after this wall time [s]

@@ -54,7 +54,7 @@ from edt_tether.nodes.common import (
     LOOP_PUB_QOS,
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
-    EdtNode,
+    ManagedNode,
     StepSequence,
     bad_fields,
     run_node,
@@ -64,7 +64,6 @@ from edt_tether.nodes.common import (
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
     JOIN_SETTLE_SPEC,
-    OBSERVER_COUNT_SPEC,
     ConfigError,
     NodeParameters,
     ParamSpec,
@@ -107,24 +106,26 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("safe_res_u_ohm", float, "watchdog ramp target (default: the Fig. 8 start "
               "equilibrium's Res_u)", "ohm", 0.0, 1.0e5),
     JOIN_SETTLE_SPEC,
-    OBSERVER_COUNT_SPEC,
     DIAGNOSTICS_SPEC,
 )
 
 
-class ActuatorNode(EdtNode):
+class ActuatorNode(ManagedNode):
     """Wraps :class:`Potentiometer`; see the module docstring."""
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
         self._candidate: Any = None
-        self.params = NodeParameters(self, SPECS, self._check, self._apply)
+        self.params = NodeParameters(self, SPECS, self._check, self._apply, ready=lambda: self.configured)
+
+    def configure(self) -> None:
+        self.params.validate_all()
         values = self.params.values
         scenario = self._candidate
         try:
             self._pot: Potentiometer = build_actuator(scenario, scenario.from_res_u_ohm)
         except ParameterError as error:
-            raise ConfigError(f"{NODE_NAME}: invalid parameters at start-up: {error}") from None
+            raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
         self._period = scenario.control_period_s
         self._steps = StepSequence(values["max_step_jump"])
         self._watchdog = CommandWatchdog(values["watchdog_timeout_s"], self._period)
@@ -136,11 +137,13 @@ class ActuatorNode(EdtNode):
         self._fault = ActuatorState.FAULT_NONE
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self.diagnostics.set(watchdog_active=False)
-        self._state_pub = self.create_publisher(ActuatorState, ACTUATOR_STATE_TOPIC, LOOP_PUB_QOS)
-        self.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.join_gated(
-            self._on_command, lambda msg: self._invalid_command(msg) is None, values["join_settle_s"],
-            self._state_pub, 1 + values["observer_count"]),
-            LOOP_SUB_QOS)
+        self._state_pub = self.loop_writer = self.managed_publisher(ActuatorState, ACTUATOR_STATE_TOPIC,
+                                                                    LOOP_PUB_QOS)
+        # the first answer waits for the loop's next node (the plant) only: observers never delay it
+        gated = self.join_gated(self._on_command, lambda msg: self._invalid_command(msg) is None,
+                                values["join_settle_s"], self._state_pub, 1)
+        self.managed_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.only_active(gated),
+                                  LOOP_SUB_QOS)
         self._report()
         self.get_logger().info(f"{scenario.actuator} actuator ready at {self._pot.applied_ohm:g} ohm")
 
@@ -235,7 +238,7 @@ class ActuatorNode(EdtNode):
                              rejected_command_count=self._rejected)
 
     def tick(self) -> None:
-        if self._watchdog.armed:
+        if self.active and self._watchdog.armed:
             self._watch(self.get_clock().now().nanoseconds * 1e-9)
         super().tick()
 

@@ -55,8 +55,10 @@ from typing import Any
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -177,7 +179,8 @@ class JoinGate:
       each would replay the past: the controller would command old states, the actuator would
       drive its wiper through old commands. ``settle_s = 0``: no window.
     - ``ready()``, if given: the node's own loop writer has matched every reader it expects
-      (the next node and ``observer_count`` observers). A DDS writer sends a sample only to
+      (the loop's next node; observers are the lifecycle manager's to wait for before it
+      activates the loop, see :mod:`edt_tether.tools.lifecycle`). A DDS writer sends a sample only to
       the readers it has matched; what it wrote before a reader matched reaches that reader
       only through the transient-local history, which Fast DDS does not deliver reliably
       (Fast-DDS issue 3822). Seen under load: the controller's writer matched the launcher's
@@ -399,8 +402,8 @@ class EdtNode(Node):
                 self._wait_logs += 1
                 self.get_logger().warning(
                     f"holding step {gate.newest_held_step()} for {gate.held_for_s():.1f} s: "
-                    f"{writer.topic_name} has matched {matched} of its {readers} readers "
-                    "(observer_count + 1); the node answers once every one has matched")
+                    f"{writer.topic_name} has matched {matched} of its {readers} readers (the loop's "
+                    "next node); the node answers once it has matched")
         self._gates = [entry for entry in self._gates if not entry[0].is_open]
 
     def reject(self, what: str, reason: str) -> None:
@@ -427,6 +430,164 @@ class EdtNode(Node):
             self._seen_activity = self._activity
             self._last_activity_wall = now
         self.diagnostics.tick(now - self._last_activity_wall >= self.IDLE_AFTER_S)
+
+
+class ManagedNode(LifecycleNodeMixin, EdtNode):
+    """A managed (lifecycle) node: the standard ROS 2 state machine over :class:`EdtNode`.
+
+    ========================  ================================================================
+    transition                what the node does (subclasses fill in the hooks)
+    ========================  ================================================================
+    configure                 :meth:`configure`: check every parameter together (the core's
+                              validation) and build the objects, publishers and subscriptions;
+                              a refusal is FAILURE, an ERROR on /diagnostics naming the
+                              parameter, and the node stays unconfigured
+    activate                  :meth:`activate`: start (the plant steps once its loop peers have
+                              matched; controller and actuator answer)
+    deactivate                :meth:`deactivate`: hold safely (the plant pauses, the controller
+                              sends nothing, the actuator keeps its wiper; messages received
+                              meanwhile are counted ``inactive_drops``)
+    cleanup / shutdown        :meth:`release`: destroy what configure built
+    ========================  ================================================================
+
+    ``autostart`` (parameter, default true): configure and activate at start-up without a
+    manager, for ``ros2 run``; a configure refusal then ends the process with status 2 and one
+    line on stderr. ``edt launch`` and the ROS launch file start the nodes with ``autostart:
+    false`` and drive the transitions through the standard lifecycle services.
+
+    /diagnostics goes out in every state (``lifecycle``: unconfigured / inactive / active /
+    finalized), so a manager sees a refusal and the matching of the loop writers
+    (``loop_readers``) before it activates.
+    """
+
+    #: Wall time between two updates of ``loop_readers`` (a graph query) on /diagnostics (s).
+    READERS_PERIOD_S = 0.1
+
+    def __init__(self, node_name: str) -> None:
+        EdtNode.__init__(self, node_name)
+        LifecycleNodeMixin.__init__(self)
+        self.autostart = bool(self.declare_parameter(
+            "autostart", True, ParameterDescriptor(
+                description="configure and activate at start-up without a lifecycle manager "
+                "(edt launch and the launch file set false and drive the transitions)",
+                read_only=True)).value)
+        self.active = False
+        self.configured = False
+        self.config_error: str | None = None
+        #: The publisher whose matched readers go to /diagnostics as ``loop_readers``.
+        self.loop_writer: Any = None
+        self._entities: list[tuple[Callable[[Any], Any], Any]] = []
+        self._last_readers_wall = -math.inf
+        self._starting_by_itself = False
+        self.diagnostics.set(lifecycle="unconfigured")
+
+    # ---- hooks of the subclasses
+    def configure(self) -> None:
+        """Validate and build; raise :class:`ConfigError` (one line naming the key) to refuse."""
+
+    def activate(self) -> None:
+        """Start: called after :attr:`active` became true."""
+
+    def deactivate(self) -> None:
+        """Hold: called after :attr:`active` became false."""
+
+    # ---- entities that configure creates and cleanup destroys
+    def managed_publisher(self, *args: Any, **kwargs: Any) -> Any:
+        publisher = self.create_publisher(*args, **kwargs)
+        self._entities.append((self.destroy_publisher, publisher))
+        return publisher
+
+    def managed_subscription(self, *args: Any, **kwargs: Any) -> Any:
+        subscription = self.create_subscription(*args, **kwargs)
+        self._entities.append((self.destroy_subscription, subscription))
+        return subscription
+
+    def managed(self, entity: Any, destroy: Callable[[Any], Any]) -> Any:
+        self._entities.append((destroy, entity))
+        return entity
+
+    def release(self) -> None:
+        """Destroy what :meth:`configure` built (cleanup, shutdown)."""
+        for destroy, entity in reversed(self._entities):
+            destroy(entity)
+        self._entities.clear()
+        self._gates.clear()
+        self.loop_writer = None
+        self.configured = self.active = False
+
+    def only_active(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``callback`` while the node is active; otherwise the message is counted and dropped."""
+
+        def when_active(msg: Any) -> None:
+            if self.active:
+                callback(msg)
+            else:
+                self.diagnostics.count("inactive_drops")
+
+        when_active.__name__ = callback.__name__
+        return when_active
+
+    # ---- the lifecycle callbacks
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            self.configure()
+        except ConfigError as error:
+            self.release()
+            self.config_error = str(error)
+            if not self._starting_by_itself:  # else main() prints it: one line, exit 2
+                self.get_logger().error(self.config_error)
+            self.diagnostics.status(DiagnosticStatus.ERROR, self.config_error)
+            return TransitionCallbackReturn.FAILURE
+        self.configured = True
+        self.config_error = None
+        if self.diagnostics.level == DiagnosticStatus.ERROR:
+            self.diagnostics.clear()
+        self.diagnostics.set(lifecycle="inactive")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = True
+        self.diagnostics.set(lifecycle="active")
+        self.activate()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self.diagnostics.set(lifecycle="inactive")
+        self.deactivate()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.release()
+        self.diagnostics.set(lifecycle="unconfigured")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.active:
+            self.active = False
+            self.deactivate()
+        self.release()
+        self.diagnostics.set(lifecycle="finalized")
+        return TransitionCallbackReturn.SUCCESS
+
+    def start_by_itself(self) -> None:
+        """``autostart``: configure, then activate; a refusal raises :class:`ConfigError`."""
+        self._starting_by_itself = True
+        try:
+            self.trigger_configure()
+        finally:
+            self._starting_by_itself = False
+        if not self.configured:
+            raise ConfigError(self.config_error or f"{self.get_name()}: configure failed")
+        self.trigger_activate()
+
+    def tick(self) -> None:
+        if self.loop_writer is not None:
+            now = time.monotonic()
+            if now - self._last_readers_wall >= self.READERS_PERIOD_S:
+                self._last_readers_wall = now
+                self.diagnostics.set(loop_readers=self.loop_writer.get_subscription_count())
+        super().tick()
 
 
 def make_executor(context: Context | None = None) -> Executor:
@@ -509,6 +670,8 @@ def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | N
         node: EdtNode | None = None
         try:
             node = factory()
+            if isinstance(node, ManagedNode) and node.autostart:
+                node.start_by_itself()
             executor = make_executor()
             executor.add_node(node)
             while rclpy.ok() and not stop:

@@ -1,4 +1,4 @@
-"""controller_node: the linear / feedback-linearization / hybrid law on /edt/tether_state.
+"""controller_node: the linear / feedback-linearization / hybrid / scheduled law on edt/tether_state.
 
 For every accepted TetherState step k it publishes ResistanceCommand step k, computed by the
 law of :func:`edt_tether.scenario.build_controller` at t_k = k * control_period_s (the time
@@ -79,7 +79,7 @@ from edt_tether.nodes.common import (
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
-    EdtNode,
+    ManagedNode,
     StepSequence,
     bad_fields,
     run_node,
@@ -88,7 +88,6 @@ from edt_tether.nodes.common import (
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
     JOIN_SETTLE_SPEC,
-    OBSERVER_COUNT_SPEC,
     TETHER_SPECS,
     NodeParameters,
     ParamSpec,
@@ -96,12 +95,13 @@ from edt_tether.nodes.params import (
     scenario_from_values,
 )
 from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
+from edt_tether.settings import setting
 
 NODE_NAME = CONTROLLER_NODE
 ACTION_NAME = MANEUVER_ACTION
 SCENARIO_FIELDS = ("controller", "from_res_u_ohm", "quadrant", "to_res_u_ohm", "to_quadrant",
-                   "maneuver_time_s", "poles_per_s", "k1_per_s", "k2_per_s2", "implicit_fl",
-                   "switch_radius_m", "control_period_s", "divergence_error_m",
+                   "maneuver_time_s", "poles_per_s", "linear_gain", "k1_per_s", "k2_per_s2", "implicit_fl",
+                   "switch_radius_m", "schedule_margin", "control_period_s", "divergence_error_m",
                    "convergence_x_tolerance_m", "convergence_y_bound_m", "tether")
 #: A change of these starts a new maneuver; other law settings keep the maneuver in progress.
 RETARGET_PARAMETERS = ("to_res_u_ohm", "to_quadrant")
@@ -117,7 +117,8 @@ _STATUS_NAMES = {TetherState.STATUS_NEAR_STRAIGHT: "NEAR_STRAIGHT",
                  TetherState.STATUS_FAULT: "FAULT"}
 
 SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec("controller", str, "control law: linear (Sec. IV), fl (Sec. V) or hybrid",
+    ParamSpec("controller", str, "control law: linear (Sec. IV), fl (Sec. V), hybrid (FL, then linear) "
+              "or scheduled (a verified chain of linear laws, docs/control.md)",
               choices=CONTROLLERS),
     ParamSpec("from_res_u_ohm", float, "Res_u of the start equilibrium", "ohm", 0.0, 1.0e5,
               read_only=True),
@@ -129,10 +130,12 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("maneuver_time_s", float, "duration of the reference x_Ad(t)", "s", 1.0e-3, 1.0e9),
     ParamSpec("poles_per_s", list, "closed-loop poles of the linear law (distinct, < 0)", "1/s",
               -10.0, 0.0, length=4),
+    ParamSpec.of(setting("linear_gain")),
     ParamSpec("k1_per_s", float, "K1 of Eq. (32)", "1/s", 0.0, 1.0e3),
     ParamSpec("k2_per_s2", float, "K2 of Eq. (32)", "1/s^2", 0.0, 1.0e3),
     ParamSpec("implicit_fl", bool, "solve Eq. (33) exactly (else: previous step's alpha and R_t)"),
     ParamSpec("switch_radius_m", float, "hybrid: radius of the switching ball", "m", 0.0, 1.0e7),
+    ParamSpec.of(setting("schedule_margin")),
     ParamSpec("divergence_error_m", float, "stop when A is farther than this beyond its initial "
               "distance from the target", "m", 1.0e-3, 1.0e9),
     ParamSpec("convergence_x_tolerance_m", float, "Maneuver goal succeeds within this |x - x*|",
@@ -156,7 +159,6 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("actuator_mismatch_time_s", float, "sim time a mismatch must last to be an ERROR "
               "(actuator not following; 0: check off)", "s", 0.0, 1.0e9),
     JOIN_SETTLE_SPEC,
-    OBSERVER_COUNT_SPEC,
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
 
@@ -185,7 +187,7 @@ class _Goal:
     y_values: list[float] = field(default_factory=list)
 
 
-class ControllerNode(EdtNode):
+class ControllerNode(ManagedNode):
     """Wraps the control laws; see the module docstring."""
 
     def __init__(self) -> None:
@@ -193,7 +195,12 @@ class ControllerNode(EdtNode):
         self._equilibria: dict[tuple[float, int], Equilibrium] = {}
         self._model: TetherModel | None = None
         self._candidate: tuple[Scenario, Equilibrium] | None = None
-        self.params = NodeParameters(self, SPECS, self._check, self._apply)
+        self._goal: _Goal | None = None
+        self.params = NodeParameters(self, SPECS, self._check, self._apply, ready=lambda: self.configured)
+
+    def configure(self) -> None:
+        self._model = None  # a new configure (after cleanup) starts from the parameters again
+        self.params.validate_all()
         values = self.params.values
         scenario, target = self._candidate
         start = self._equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant, scenario)
@@ -203,7 +210,6 @@ class ControllerNode(EdtNode):
         self._force_new_maneuver = False
         self._divergence_m: float | None = None
         self._failure: str | None = None
-        self._goal: _Goal | None = None
         self._steps = StepSequence(values["max_step_jump"])
         self._law_min_ohm = math.inf
         self.diagnostics.period_s = values["diagnostics_period_s"]
@@ -221,13 +227,15 @@ class ControllerNode(EdtNode):
         self._mismatch_error: str | None = None
         self.diagnostics.set(holding=False, actuator_following=True)
 
-        self._command_pub = self.create_publisher(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
-        self.create_subscription(TetherState, TETHER_STATE_TOPIC, self.join_gated(
+        self._command_pub = self.loop_writer = self.managed_publisher(
+            ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
+        # the first answer waits for the loop's next node (the actuator) only: observers never delay it
+        self.managed_subscription(TetherState, TETHER_STATE_TOPIC, self.only_active(self.join_gated(
             self._on_state, lambda msg: self._valid_state(msg) is None, values["join_settle_s"],
-            self._command_pub, 1 + values["observer_count"]),
-            LOOP_SUB_QOS)
-        self._action = ActionServer(self, Maneuver, ACTION_NAME, execute_callback=self._execute,
-                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel)
+            self._command_pub, 1)), LOOP_SUB_QOS)
+        self._action = self.managed(ActionServer(
+            self, Maneuver, ACTION_NAME, execute_callback=self._execute, goal_callback=self._on_goal,
+            cancel_callback=self._on_cancel), lambda server: server.destroy())
         self._report_law()
         self.get_logger().info(
             f"{scenario.controller} law ready: target ({target.x_m:.1f}, {target.y_m:.1f}) m")
@@ -476,7 +484,9 @@ class ControllerNode(EdtNode):
 
     def _on_goal(self, goal: Maneuver.Goal) -> GoalResponse:
         reason = None
-        if goal.controller not in ("", *CONTROLLERS):
+        if not self.active:
+            reason = "the controller is not active (lifecycle)"
+        elif goal.controller not in ("", *CONTROLLERS):
             reason = f"controller {goal.controller!r} must be empty or one of {', '.join(CONTROLLERS)}"
         elif goal.quadrant not in (0, 3, 4):
             reason = f"quadrant {goal.quadrant} must be 0 (unchanged), 3 or 4"
@@ -547,6 +557,10 @@ class ControllerNode(EdtNode):
             goal.handle.abort()
         self.get_logger().info(f"Maneuver goal ended: {message}")
         goal.done.set_result(result)
+
+    def deactivate(self) -> None:
+        if self._goal is not None:
+            self._end_goal(False, "the controller was deactivated")
 
     def tick(self) -> None:
         super().tick()

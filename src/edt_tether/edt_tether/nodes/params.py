@@ -215,23 +215,34 @@ class NodeParameters:
     ``check(changes, values)`` is the node's own validation: it gets the changed values and
     the complete set after the change (dotted names) and returns a reason or None.
     ``apply(changes, values)`` runs once an update has been accepted.
+
+    With ``ready`` (a managed node: true once configured), the declaration checks only each
+    value's type and range; the node's own check runs in :meth:`validate_all` (its configure
+    transition) and on updates once ``ready()`` holds, and ``apply`` only then.
     """
 
     def __init__(self, node: Node, specs: Sequence[ParamSpec],
                  check: Callable[[dict[str, Any], dict[str, Any]], str | None],
-                 apply: Callable[[dict[str, Any], dict[str, Any]], None]) -> None:
+                 apply: Callable[[dict[str, Any], dict[str, Any]], None],
+                 ready: Callable[[], bool] | None = None) -> None:
         self._node = node
         self._specs = {spec.name: spec for spec in specs}
         self._check = check
         self._apply = apply
+        self._ready = ready
         self._pending: tuple[dict[str, Any], dict[str, Any]] | None = None
         # The defaults belong to the executable, not to the runtime name (``-r __node:=``).
         self.values = self._declare(getattr(node, "executable_name", node.get_name()), specs)
-        reason = self._validate(self.values, self.values)
-        if reason is not None:
-            raise ConfigError(f"{node.get_name()}: invalid parameters at start-up: {reason}")
+        if ready is None:
+            self.validate_all()
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._on_post_set)
+
+    def validate_all(self) -> None:
+        """Check the current values together (the node's check too); ConfigError names the key."""
+        reason = self._validate(self.values, self.values, own_check=True)
+        if reason is not None:
+            raise ConfigError(f"{self._node.get_name()}: invalid parameters: {reason}")
 
     def _declare(self, node_name: str, specs: Sequence[ParamSpec]) -> dict[str, Any]:
         defaults = load_defaults(node_name)
@@ -249,12 +260,15 @@ class NodeParameters:
             values[spec.name] = list(value) if spec.kind is list else value
         return values
 
-    def _validate(self, changes: dict[str, Any], values: dict[str, Any]) -> str | None:
+    def _validate(self, changes: dict[str, Any], values: dict[str, Any], own_check: bool = False
+                  ) -> str | None:
         for name, value in changes.items():
             spec = self._specs.get(name)
             reason = spec.check(value) if spec is not None else None
             if reason is not None:
                 return reason
+        if not own_check and self._ready is not None and not self._ready():
+            return None  # checked together at configure
         try:
             reason = self._check(changes, values)
         except Exception as error:  # noqa: BLE001 - a validator bug must reject, not kill the node
@@ -287,7 +301,8 @@ class NodeParameters:
         changes, values = self._pending
         self._pending = None
         self.values = values
-        self._apply(changes, values)
+        if self._ready is None or self._ready():
+            self._apply(changes, values)
 
 
 def _reason(error: Exception, spec: ParamSpec) -> str:

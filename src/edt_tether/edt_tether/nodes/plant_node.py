@@ -18,15 +18,19 @@ closed), the plant publishes state k at wall time start + t_k / real_time_factor
 integrates each period with the newest applied value it has (counted as late when that is
 not the one for the current step).
 
-Either mode starts ``start_delay_s`` (wall time) after every loop endpoint is matched:
-subscribers of the state (the controller and ``observer_count`` more), a publisher of the
-actuator state, and publisher and subscribers (actuator and observers) of the command. The
-plant sees the command topic only in the ROS graph, not the match of the controller's writer
-with the actuator's reader. That link is the controller's to wait for: the controller and
-the actuator hold their first answer until their own writer has matched the next node and
-their ``observer_count`` observers (:class:`~edt_tether.nodes.common.JoinGate`), so the first
-round trip completes only over fully matched writers, and realtime mode starts its clock
-after it.
+Lifecycle (:class:`~edt_tether.nodes.common.ManagedNode`): configure builds the plant at
+the start state; while inactive nothing but /diagnostics is published. Once active, either
+mode starts ``start_delay_s`` (wall time) after the loop's own endpoints are matched: a
+subscriber of the state (the controller), a publisher of the actuator state, and a publisher
+and a subscriber of the command. Observers are never counted: a lifecycle manager (``edt
+launch``) that wants its observers to see step 0 activates the plant only after every loop
+writer has matched them. The plant sees the command topic only in the ROS graph, not the
+match of the controller's writer with the actuator's reader. That link is the controller's
+to wait for: the controller and the actuator hold their first answer until their own writer
+has matched the next node (:class:`~edt_tether.nodes.common.JoinGate`), so the first round
+trip completes only over matched writers, and realtime mode starts its clock after it.
+Deactivate pauses the stepping (phase ``paused``: the state holds, an actuator state already
+in flight is kept); activate resumes it (realtime re-anchors its clock).
 
 A model failure (straight tether, zero current, ...) stops the stepping and is reported on
 /diagnostics with the words simulate() uses.
@@ -41,9 +45,11 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from edt_interfaces.msg import ActuatorState, TetherState
+from geometry_msgs.msg import PointStamped
 from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import Marker
 
-from edt_tether.contract import PLANT_NODE
+from edt_tether.contract import PLANT_NODE, SUBSATELLITE_POSITION_TOPIC, TETHER_MARKER_TOPIC
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.errors import ParameterError, TetherModelError
 from edt_tether.model.plant import TetherPlant
@@ -55,7 +61,7 @@ from edt_tether.nodes.common import (
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
-    EdtNode,
+    ManagedNode,
     bad_fields,
     run_node,
     stamp_matches,
@@ -63,7 +69,6 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
-    OBSERVER_COUNT_SPEC,
     TETHER_SPECS,
     ConfigError,
     NodeParameters,
@@ -71,7 +76,9 @@ from edt_tether.nodes.params import (
     named_equilibrium,
     scenario_from_values,
 )
+from edt_tether.nodes.standard_messages import VIEWER_QOS, subsatellite_position, tether_marker
 from edt_tether.scenario import initial_state
+from edt_tether.viz import VIEWER_DEFAULT_RATE_HZ, ViewerThrottle
 
 NODE_NAME = PLANT_NODE
 #: Scenario fields that are plant parameters.
@@ -96,12 +103,15 @@ SPECS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec("initial_offset_m", list, "offset (dx, dy) of A from the initial equilibrium", "m",
               -1.0e6, 1.0e6, length=2, read_only=True),
-    OBSERVER_COUNT_SPEC,
     ParamSpec("start_delay_s", float, "wall time between the plant seeing every loop endpoint and "
               "its first step: the links between the other nodes finish matching meanwhile", "s",
               0.0, 60.0),
     ParamSpec("clock_max_rate_hz", float, "most /clock messages per wall-clock second (0: one per "
               "state); the first and last states always publish it", "Hz", 0.0, 1.0e6),
+    ParamSpec("viewer_max_rate_hz", float, "most edt/subsatellite_position and edt/tether_marker "
+              "messages per wall second (0: one per state; -1: the mode's default, every state in "
+              "lockstep, 10 Hz in realtime); the first and last states always go out", "Hz",
+              -1.0, 1.0e6),
     ParamSpec("near_straight_tension_ratio", float, "status NEAR_STRAIGHT above this fraction of "
               "the tether's yield load", low=0.0, high=1.0),
     ParamSpec("near_zero_current_a", float, "status NEAR_ZERO_CURRENT below this |I|", "A", 0.0, 1.0e3),
@@ -114,12 +124,16 @@ SPECS: tuple[ParamSpec, ...] = (
 ) + TETHER_SPECS
 
 
-class PlantNode(EdtNode):
+class PlantNode(ManagedNode):
     """Wraps :class:`TetherPlant`; see the module docstring for the protocol."""
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        self.params = NodeParameters(self, SPECS, self._check, self._apply)
+        self._phase = "unconfigured"
+        self.params = NodeParameters(self, SPECS, self._check, self._apply, ready=lambda: self.configured)
+
+    def configure(self) -> None:
+        self.params.validate_all()
         values = self.params.values
         try:
             scenario = scenario_from_values(values, SCENARIO_FIELDS)
@@ -127,7 +141,7 @@ class PlantNode(EdtNode):
             start = named_equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
                                       scenario.tether)
         except ParameterError as error:
-            raise ConfigError(f"{NODE_NAME}: invalid parameters at start-up: {error}") from None
+            raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
         self._plant = TetherPlant(model, initial_state(scenario, start), scenario.substep_s)
         # A second model for the published quantities, so that the integrating model's arc
         # warm start sees exactly the calls simulate() makes.
@@ -140,7 +154,9 @@ class PlantNode(EdtNode):
         self._step = 0
         self._applied_ohm = start.res_u_ohm
         self._applied_step = -1
-        self._phase = "waiting"
+        self._phase = "inactive"
+        #: The phase a deactivate paused (resumed by the next activate).
+        self._paused_phase: str | None = None
         self._started_wall = self._last_step_wall = 0.0
         #: Wall time the actuator state of step 0 came back: the loop had gone round once.
         self._loop_closed_wall: float | None = None
@@ -151,14 +167,46 @@ class PlantNode(EdtNode):
         self._matched_wall = 0.0
         self.diagnostics.period_s = values["diagnostics_period_s"]
 
-        self._state_pub = self.create_publisher(TetherState, TETHER_STATE_TOPIC, LOOP_PUB_QOS)
-        self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-        self._actuator_sub = self.create_subscription(
+        self._state_pub = self.loop_writer = self.managed_publisher(TetherState, TETHER_STATE_TOPIC,
+                                                                    LOOP_PUB_QOS)
+        self._clock_pub = self.managed_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        # the standard-message views of the state (RViz, Foxglove): never part of the loop
+        self._position_pub = self.managed_publisher(PointStamped, SUBSATELLITE_POSITION_TOPIC, VIEWER_QOS)
+        self._marker_pub = self.managed_publisher(Marker, TETHER_MARKER_TOPIC, VIEWER_QOS)
+        self._viewer = ViewerThrottle(self._viewer_rate_hz(values))
+        self._viewer_watched = False
+        self._last_viewer_check = -math.inf
+        self._actuator_sub = self.managed_subscription(
             ActuatorState, ACTUATOR_STATE_TOPIC, self.guard(self._on_actuator_state), LOOP_SUB_QOS)
         self.diagnostics.set(phase=self._phase, step=0, final_step=self._final_step, mode=values["mode"])
         self.get_logger().info(
-            f"{values['mode']} plant ready: start ({start.x_m:.1f}, {start.y_m:.1f}) m, "
-            f"{self._final_step} periods of {self._period:g} s; waiting for the loop to match")
+            f"{values['mode']} plant configured: start ({start.x_m:.1f}, {start.y_m:.1f}) m, "
+            f"{self._final_step} periods of {self._period:g} s")
+
+    def activate(self) -> None:
+        if self._phase == "inactive":
+            self._phase = "waiting"
+            self.get_logger().info("active: waiting for the loop's nodes to match")
+        elif self._phase == "paused":
+            self._phase, self._paused_phase = self._paused_phase, None
+            now = time.monotonic()
+            self._anchor = (now, self._step)  # realtime: the clock goes on from here
+            self._last_step_wall = now
+            self.get_logger().info(f"resumed at step {self._step} ({self._phase})")
+            if self._lockstep and self._phase == "running" and self._applied_step == self._step:
+                # the answer to the current step came while paused
+                self._finish() if self._step == self._final_step else self._advance()
+
+    def deactivate(self) -> None:
+        if self._phase in ("waiting", "matched"):
+            self._phase = "inactive"
+        elif self._phase in ("running", "priming"):
+            self._paused_phase, self._phase = self._phase, "paused"
+            self.get_logger().info(f"paused at step {self._step}: the state holds until activated")
+
+    def release(self) -> None:
+        super().release()
+        self._phase = "unconfigured"
 
     @staticmethod
     def _check(changes: dict[str, Any], values: dict[str, Any]) -> str | None:
@@ -168,18 +216,24 @@ class PlantNode(EdtNode):
             return str(error)
         return None
 
+    @staticmethod
+    def _viewer_rate_hz(values: dict[str, Any]) -> float:
+        rate = values["viewer_max_rate_hz"]
+        return VIEWER_DEFAULT_RATE_HZ[values["mode"]] if rate < 0.0 else rate
+
     def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
+        if "viewer_max_rate_hz" in changes:
+            self._viewer = ViewerThrottle(self._viewer_rate_hz(values))
         if "real_time_factor" in changes:
             self._anchor = (time.monotonic(), self._step)
         self.diagnostics.period_s = values["diagnostics_period_s"]
 
     def _matched(self) -> bool:
-        extra = self.params.values["observer_count"]
-        return (self._state_pub.get_subscription_count() >= 1 + extra
+        """The loop's own endpoints only: observers never delay or block the start."""
+        return (self._state_pub.get_subscription_count() >= 1
                 and self._actuator_sub.get_publisher_count() >= 1
                 and self.count_publishers(RESISTANCE_COMMAND_TOPIC) >= 1
-                and self.count_subscribers(RESISTANCE_COMMAND_TOPIC) >= 1 + extra
-                and self.count_subscribers(ACTUATOR_STATE_TOPIC) >= 1 + extra)
+                and self.count_subscribers(RESISTANCE_COMMAND_TOPIC) >= 1)
 
     def _publish_state(self) -> None:
         time_s = self._step * self._period
@@ -201,6 +255,27 @@ class PlantNode(EdtNode):
                 msg.status, msg.status_message = TetherState.STATUS_NEAR_ZERO_CURRENT, "current near zero"
         self._publish_clock(msg.header.stamp)
         self._state_pub.publish(msg)
+        edge = self._step in (0, self._final_step)
+        if self._viewer_watched and self._viewer.due(time.monotonic(), force=edge):
+            self._publish_views(msg)
+
+    def _publish_views(self, msg: TetherState) -> None:
+        """The state as PointStamped and LINE_STRIP Marker (same stamp, frame ``orbital``)."""
+        self._position_pub.publish(subsatellite_position(msg))
+        try:
+            marker = tether_marker(msg)
+        except ValueError:  # no arc to draw (a straight tether, a non-finite alpha)
+            self.diagnostics.count("markers_not_drawn")
+            return
+        self._marker_pub.publish(marker)
+
+    def _watch_viewers(self) -> None:
+        """Whether anybody reads the viewer topics (checked every 0.1 s wall): nobody, no cost."""
+        now = time.monotonic()
+        if now - self._last_viewer_check >= 0.1:
+            self._last_viewer_check = now
+            self._viewer_watched = (self._position_pub.get_subscription_count()
+                                    + self._marker_pub.get_subscription_count()) > 0
 
     def _publish_clock(self, stamp: Any) -> None:
         """/clock at most ``clock_max_rate_hz``: each one costs every use_sim_time node a callback,
@@ -228,6 +303,11 @@ class PlantNode(EdtNode):
             reason = f"stamp does not match step {msg.step}"
         if reason is not None:
             self.reject("rejected_actuator_states", reason)
+            return
+        if self._phase == "paused" and self._applied_step < msg.step <= self._step:
+            # the answer to a step sent before the pause: kept, acted on when activated
+            self._applied_ohm = msg.res_u_applied_ohm
+            self._applied_step = msg.step
             return
         if self._phase == "priming" and msg.step == 0:
             self._applied_ohm = msg.res_u_applied_ohm
@@ -325,6 +405,11 @@ class PlantNode(EdtNode):
         return 0.05
 
     def tick(self) -> None:
+        if not self.configured:
+            self.diagnostics.set(phase=self._phase)
+            super().tick()
+            return
+        self._watch_viewers()
         if self._phase == "waiting" and self._matched():
             self._phase = "matched"
             self._matched_wall = time.monotonic()

@@ -17,13 +17,14 @@ default (RViz's displays, ``ros2 topic echo``, foxglove_bridge) matches; volatil
 viewer wants the newest state, not a replay; keep-last, so a slow viewer never holds back the
 writer. The plant publishes them as its own thread of output; they never feed the loop.
 
-How the plant uses this module (wired in by the node layer, not here): once per published
+How the plant uses this module (``nodes/plant_node.py``): once per published
 TetherState ``msg``, ``if throttle.due(time.monotonic(), force=first_or_last_step):
 publisher.publish(...)`` with :func:`subsatellite_position` and :func:`tether_marker`, where
 ``throttle = edt_tether.viz.ViewerThrottle(rate)`` and ``rate`` a plant parameter
 (``viewer_max_rate_hz``, Hz, 0 = every state; default
 :data:`edt_tether.viz.VIEWER_DEFAULT_RATE_HZ` of the mode: every state in lockstep, 10 Hz of
-wall time in realtime).
+wall time in realtime). It publishes them only while somebody reads them (checked every 0.1 s
+of wall time), so a run without viewers pays nothing for them.
 """
 
 from __future__ import annotations
@@ -35,10 +36,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
+from edt_tether.contract import SUBSATELLITE_POSITION_TOPIC, TETHER_MARKER_TOPIC  # noqa: F401 - re-exported
 from edt_tether.viz import ARC_SEGMENTS, ORBITAL_FRAME, arc_points, curvature_sign
 
-SUBSATELLITE_POSITION_TOPIC = "edt/subsatellite_position"
-TETHER_MARKER_TOPIC = "edt/tether_marker"
 VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 #: Marker namespace and id: one marker, replaced by every new state.

@@ -8,12 +8,13 @@ Sequence of :func:`run_launch`:
    ``--ros-args --params-file`` after the package's own defaults;
 2. ``plant_node``, ``controller_node`` and ``actuator_node`` start as OS processes
    (:func:`start_nodes`), their output in ``<log_dir>/<node>.log``;
-3. an in-process observer node subscribes to the three loop topics and /diagnostics; every
-   node gets ``observer_count: 1`` (2 with a recorder): the plant waits for the observer and
-   the other two nodes on every loop topic before its first step, the controller and the
-   actuator hold their first answer until their writer has matched the observer too (samples
-   written before that match may never reach it); the launcher waits until each of its
-   subscriptions has a publisher;
+3. an in-process observer node subscribes to the three loop topics and /diagnostics; the
+   nodes start with ``autostart: false`` and the launcher is their lifecycle manager
+   (:class:`~edt_tether.tools.lifecycle.BringUp`): configure all three, wait until each node's
+   loop writer has matched the next node and the launcher's observer and recorder (the nodes'
+   ``loop_readers``; samples written before a match may never reach a reader) and the
+   observer's subscriptions have their publishers, then activate the controller, the
+   actuator and the plant. The nodes themselves never count readers;
 4. every TetherState, ResistanceCommand and ActuatorState is collected until the actuator
    state of the last step arrives (or a node reports an ERROR on /diagnostics: the run's
    failure); the samples fill a :class:`~edt_tether.simulation.SimulationResult`, whose
@@ -70,6 +71,7 @@ from edt_tether.contract import (
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
     VIEWER_TOPICS,
+    clock_topic,
     normalize_namespace,
     resolve,
     status_name,
@@ -86,8 +88,12 @@ from edt_tether.tools.faults import (
     parse_kill,
     plan_from_dict,
 )
+from edt_tether.tools.lifecycle import BringUp, BringUpError, LifecycleClients
 
 MODES = ("lockstep", "realtime")
+#: ``--ros-args`` of a node the launcher manages: it waits for the lifecycle transitions.
+MANAGED_ARGS = ("-p", "autostart:=false")
+AUTOSTART_ARG = "autostart:=true"
 DEFAULT_REAL_TIME_FACTOR = 1000.0
 DEFAULT_TIMEOUT_S = 600.0
 #: Wall time between two redraws of the live status line (s).
@@ -193,13 +199,11 @@ def load_launch_file(path: str | os.PathLike | None) -> tuple[Scenario, LaunchPl
 
 
 def node_parameters(scenario: Scenario, mode: str = "lockstep",
-                    real_time_factor: float = DEFAULT_REAL_TIME_FACTOR,
-                    observer_count: int = 1) -> dict[str, dict[str, Any]]:
+                    real_time_factor: float = DEFAULT_REAL_TIME_FACTOR) -> dict[str, dict[str, Any]]:
     """Parameter values (dotted names) of each node for ``scenario``.
 
     Every node parameter that is a scenario field gets the scenario's value; the plant also
-    gets ``mode`` and ``real_time_factor``, every node ``observer_count`` (the launcher's
-    observer counts as one).
+    gets ``mode`` and ``real_time_factor``.
     """
     from edt_tether.nodes import actuator_node, controller_node, plant_node
     from edt_tether.nodes.params import node_values_from_scenario
@@ -210,8 +214,6 @@ def node_parameters(scenario: Scenario, mode: str = "lockstep",
     parameters = {module.NODE_NAME: node_values_from_scenario(values, module.SPECS)
                   for module in (plant_node, controller_node, actuator_node)}
     parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor))
-    for values in parameters.values():
-        values["observer_count"] = int(observer_count)
     return parameters
 
 
@@ -257,7 +259,9 @@ def node_command(node_name: str, params_file: str | os.PathLike | None = None,
     script = Path(sys.executable).parent / node_name
     command = [str(script)] if script.exists() else [sys.executable, "-m", f"edt_tether.nodes.{node_name}"]
     namespace = normalize_namespace(namespace)
-    ros_args = ["-r", f"__ns:={namespace}"] if namespace != "/" else []
+    # the run's own sim time: /clock of a namespaced run is /<ns>/clock (contract.clock_topic)
+    ros_args = (["-r", f"__ns:={namespace}", "-r", f"{CLOCK_TOPIC}:={clock_topic(namespace)}"]
+                if namespace != "/" else [])
     ros_args += ["--params-file", str(params_file)] if params_file is not None else []
     ros_args += list(extra_args)
     return command + (["--ros-args", *ros_args] if ros_args else [])
@@ -288,9 +292,11 @@ def start_process(name: str, command: Sequence[str], env: Mapping[str, str], log
 
 
 def respawn(process: NodeProcess, env: Mapping[str, str], log_dir: str | os.PathLike) -> NodeProcess:
-    """The same command again; the new output goes to ``<name>.respawn<N>.log``."""
+    """The same command again, but starting by itself (``autostart: true``: it joins the running
+    loop without a manager); the new output goes to ``<name>.respawn<N>.log``."""
     count = process.respawns + 1
-    new = start_process(process.name, process.command, env, log_dir, f"{process.name}.respawn{count}")
+    command = [AUTOSTART_ARG if arg == MANAGED_ARGS[1] else arg for arg in process.command]
+    new = start_process(process.name, command, env, log_dir, f"{process.name}.respawn{count}")
     new.respawns = count
     return new
 
@@ -361,6 +367,8 @@ class _Observer:
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.errors: dict[str, str] = {}
         self.first_state_wall: float | None = None
+        #: Monotonic wall time of the first ResistanceCommand: the first control step.
+        self.first_command_wall: float | None = None
         self.newest_step = -1
         self.last_applied_wall = 0.0
         self.last_receipt_wall = 0.0
@@ -386,6 +394,8 @@ class _Observer:
 
     def _on_command(self, msg: Any) -> None:
         self.last_receipt_wall = time.perf_counter()
+        if self.first_command_wall is None:
+            self.first_command_wall = time.monotonic()
         self.commands[msg.step] = (msg.res_u_ohm, msg.mode, msg.x_ref_m, msg.x_ref_dot_m_s)
 
     def _on_actuator(self, msg: Any) -> None:
@@ -544,9 +554,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     scenario = setup.scenario
     plan = plan or LaunchPlan()
     observers = 1 if record_path is None else 2
-    parameters = node_parameters(scenario, mode, real_time_factor, observer_count=observers)
-    for node_name in NODE_NAMES:
-        parameters[node_name]["observer_count"] = plan.observer_count(node_name, observers)
+    parameters = node_parameters(scenario, mode, real_time_factor)
+    # the launcher's wait before it activates (BringUp), not the nodes': the next node + its observers
+    expected_readers = {name: 1 + plan.observer_count(name, observers) for name in NODE_NAMES}
     for overrides in (plan.parameters, parameter_overrides or {}):
         for node_name, values in overrides.items():
             parameters[node_name].update(values)
@@ -576,6 +586,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     killed: dict[str, float] = {}
     recorder = None
     observer = executor = None
+    processes_started = time.monotonic()
     try:
         observer = _Observer(context, plan.observed_topic(TETHER_STATE_TOPIC), namespace)
         if record_path is not None:
@@ -583,10 +594,14 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         executor = make_executor(context)
         executor.add_node(observer.node)
         injectors = [start_injector(fault, env, log_dir, observers, namespace) for fault in plan.injections]
+        processes_started = time.monotonic()
         processes = start_nodes(write_params_files(parameters, log_dir, namespace), env, log_dir,
-                                {name: plan.remaps(name) for name in NODE_NAMES}, namespace)
+                                {name: [*MANAGED_ARGS, *plan.remaps(name)] for name in NODE_NAMES}, namespace)
         say(f"started {', '.join(f'{p.name} (pid {p.popen.pid})' for p in processes + injectors)}; "
             f"logs in {log_dir}")
+        bring_up = BringUp(LifecycleClients(observer.node, NODE_NAMES, namespace), NODE_NAMES,
+                           lambda: observer.diagnostics, expected_readers,
+                           lambda: not observer.unmatched_topics(), lambda: observer.errors)
 
         def event(text: str) -> None:
             sim_s = max(observer.newest_step, 0) * scenario.control_period_s
@@ -639,25 +654,28 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             executor.spin_once(timeout_sec=0.05)
             if kills:
                 fire_due_kills()
+            if not matched:
+                try:
+                    matched = bring_up.poll()
+                except BringUpError as error:
+                    raise LaunchError(str(error), EXIT_USAGE) from None
+                if matched:
+                    say("every loop topic matched: nodes configured, their writers matched every "
+                        "reader, activated")
             now = time.monotonic()
             if now - last_poll >= 0.1:
                 last_poll = now
                 supervise()
-                if not matched:
-                    unmatched = observer.unmatched_topics()
-                    if not unmatched:
-                        matched = True
-                        say("every loop topic matched")
-                    elif now - started > startup_timeout_s:
-                        raise LaunchError(f"nodes not matched after {startup_timeout_s:g} s: no publisher "
-                                          f"on {', '.join(unmatched)}", EXIT_TIMEOUT)
+                if not matched and now - started > startup_timeout_s:
+                    raise LaunchError(f"nodes not active after {startup_timeout_s:g} s: waiting for "
+                                      f"{bring_up.waiting_for()}", EXIT_TIMEOUT)
                 if live_status and matched and now - last_status >= LIVE_STATUS_PERIOD_S:
                     last_status = now
                     print("\r" + _status_line(observer, setup), end="", file=sys.stderr, flush=True)
                 if now - started > timeout_s:
                     raise LaunchError(f"timeout after {timeout_s:g} s: {len(observer.applied)} of "
                                       f"{final_step + 1} steps done", EXIT_TIMEOUT)
-            if failure is None and observer.errors:
+            if failure is None and observer.errors and matched:
                 node_name, failure = next(iter(observer.errors.items()))
                 failure_wall = now
                 say(f"{node_name} reported: {failure}")
@@ -705,7 +723,11 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     if result.time_s and law_min_ohm is not None and law_min_ohm < summary["res_u_commanded_min_ohm"]:
         summary["res_u_commanded_min_ohm"] = law_min_ohm
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
-    summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events)
+    # process start to the first control step (the first command the observer received)
+    startup_s = (None if observer is None or observer.first_command_wall is None
+                 else observer.first_command_wall - processes_started)
+    summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events,
+                   startup_s=startup_s)
     return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
 
 
@@ -730,7 +752,7 @@ def recorded_topics(plan: LaunchPlan, namespace: str = "/") -> tuple[str, ...]:
     /clock, /diagnostics and the raw side of every injected topic."""
     raw = tuple(fault.raw_topic for fault in plan.injections)
     relative = (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC, *VIEWER_TOPICS, *raw)
-    return tuple(resolve(name, namespace) for name in relative) + (CLOCK_TOPIC, DIAGNOSTICS_TOPIC)
+    return tuple(resolve(name, namespace) for name in relative) + (clock_topic(namespace), DIAGNOSTICS_TOPIC)
 
 
 def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan, namespace: str = "/") -> Any:
@@ -756,7 +778,8 @@ def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os
     path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(values)}}, sort_keys=False),
                     encoding="utf-8")
     command = [sys.executable, "-m", "edt_tether.tools.inject", "--ros-args", "-r",
-               f"__ns:={resolve(fault.namespace, namespace)}", "--params-file", str(path)]
+               f"__ns:={resolve(fault.namespace, namespace)}", "-r",
+               f"{CLOCK_TOPIC}:={clock_topic(namespace)}", "--params-file", str(path)]
     return start_process(f"{name} (edt inject on {fault.topic})", command, env, log_dir, name)
 
 
