@@ -10,8 +10,8 @@ services. Arguments:
   ``share/edt_tether/scenarios/fig8.yaml``); its values override the config files, mapped to node
   parameters by the same function ``edt launch`` uses;
 - ``namespace``: ROS namespace of the three nodes, their loop topics and the ``maneuver``
-  action (``/clock`` and ``/diagnostics`` stay global); two launches with different
-  namespaces share a domain.
+  action; their ``/clock`` is remapped to ``/<namespace>/clock`` (each tether has its own sim
+  time), ``/diagnostics`` stays global; two launches with different namespaces share a domain.
 
 Each node loads ``share/edt_tether/config/<node>.yaml`` first (its defaults: the paper's Fig. 8
 maneuver) and starts with ``autostart: false``; the launch file emits the ``configure``
@@ -66,6 +66,8 @@ def _nodes(context, *args, **kwargs):
             emulate_tty=True,
             parameters=[os.path.join(config_dir, name.removesuffix("_node") + ".yaml"),
                         {**overrides[name], "autostart": False}],
+            # a namespaced tether runs on its own sim time (docs/ros.md, "Names and namespaces")
+            remappings=[("/clock", f"/{namespace.strip('/')}/clock")] if namespace.strip("/") else [],
             on_exit=Shutdown(reason=f"{name} exited"),
         )
         actions += [

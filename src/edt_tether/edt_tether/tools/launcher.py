@@ -484,7 +484,11 @@ def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
     result.reported_authority_lost = observer.counter("controller_node", "authority_lost")
     switch = [t for t, mode in zip(result.time_s, result.modes, strict=True)
               if mode == ControlMode.HYBRID_LINEAR]
-    result.hybrid_switch_time_s = switch[0] if switch else None
+    # the controller's own report (the hybrid's switch, the scheduled law's last stage), else
+    # the first HYBRID_LINEAR command
+    reported_switch = observer.value("controller_node", "hybrid_switch_time_s")
+    result.hybrid_switch_time_s = reported_switch if reported_switch is not None else (
+        switch[0] if switch else None)
     if observer.first_state_wall is not None:
         result.wall_time_s = max(0.0, observer.last_applied_wall - observer.first_state_wall)
     return result, max(0, missing), first_missing
