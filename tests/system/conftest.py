@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from edt_tether.tools.launcher import DISCOVERY_PROFILE_VARIABLE, discovery_profile
 from system_harness import RosTestBed, next_domain_id, tagged_pids
 
 _test_numbers = itertools.count()
@@ -18,10 +19,14 @@ _test_numbers = itertools.count()
 def _session_tag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """This pytest process's tag prefix; at the end no process carrying it may be alive."""
     tag = f"pytest{os.getpid()}-"
-    saved = {key: os.environ.get(key) for key in ("ROS_LOG_DIR", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    # The probes' rcl logging and discovery read these at their first init in this process.
+    saved = {key: os.environ.get(key) for key in ("ROS_LOG_DIR", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                                  DISCOVERY_PROFILE_VARIABLE)}
+    # The probes' rcl logging and discovery read these at their first init in this process; the
+    # launcher's discovery profile (frequent announcements: nodes found in ~1 s, not ~4 s) is
+    # this process's too, and the harness gives it to every node it starts.
     os.environ["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("probe_ros_log"))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ[DISCOVERY_PROFILE_VARIABLE] = str(discovery_profile(tmp_path_factory.mktemp("dds")))
     yield tag
     for key, value in saved.items():
         if value is None:

@@ -324,6 +324,8 @@ class RosTestBed:
         env = dict(os.environ)
         for key in ("ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS", "FASTRTPS_DEFAULT_PROFILES_FILE"):
             env.pop(key, None)
+        # the launcher's discovery profile, as edt launch gives its nodes (see conftest.py)
+        env[launcher.DISCOVERY_PROFILE_VARIABLE] = str(launcher.discovery_profile(tmp_path))
         env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    ROS_LOG_DIR=str(log_dir), AMENT_PREFIX_PATH=env.get("AMENT_PREFIX_PATH", sys.prefix),
                    PYTHONUNBUFFERED="1", **{TAG_VARIABLE: tag})

@@ -123,6 +123,9 @@ def test_an_extra_observer_does_not_alter_the_lockstep_run(ros, monkeypatch: pyt
                              record_path=ros.tmp_path / "run.mcap")
         assert (ros.tmp_path / "run.mcap").stat().st_size > 0
     assert plain.summary["missing_steps"] == outcome.summary["missing_steps"] == 0
+    # process start to the first control step: after the first command, before the run's end
+    assert 0.0 < plain.summary["startup_s"] < plain.result.wall_time_s + plain.summary["startup_s"]
+    assert plain.summary["startup_s"] is not None and outcome.summary["startup_s"] > 0.0
     assert len(outcome.result.time_s) == 301
     assert np.array_equal(outcome.result.state_array, plain.result.state_array)
     assert outcome.result.res_u_applied_ohm == plain.result.res_u_applied_ohm

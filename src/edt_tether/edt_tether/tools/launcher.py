@@ -235,13 +235,46 @@ def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: s
     return paths
 
 
+#: Fast DDS participant profile of the launcher's processes: 20 initial announcements 0.1 s
+#: apart (Fast DDS: 5) and one a second after that (Fast DDS: every 3 s). Measured: with the
+#: defaults a node whose first announcements the others missed was found only at the next
+#: periodic one, and the three lifecycle services were all discoverable 3.5-4.3 s after the
+#: processes started (startup_s 4.6-4.8 s); with this profile 1.1-1.5 s (startup_s 1.8-2.1 s).
+DISCOVERY_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+DISCOVERY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="edt_launch_discovery" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <initialAnnouncements>
+            <count>20</count>
+            <period><nanosec>100000000</nanosec></period>
+          </initialAnnouncements>
+          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
+
+
+def discovery_profile(directory: str | os.PathLike) -> Path:
+    """:data:`DISCOVERY_PROFILE` written to ``directory``; its path."""
+    path = Path(directory) / "fastdds_discovery.xml"
+    path.write_text(DISCOVERY_PROFILE, encoding="utf-8")
+    return path
+
+
 def ros_environment(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
                     base: Mapping[str, str] | None = None) -> dict[str, str]:
     """The environment of the nodes: ``base`` (default ``os.environ``) with the run's settings.
 
     ``ROS_DOMAIN_ID`` is ``domain_id`` if given, else the environment's own; discovery stays on
     localhost unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is already set; ``ROS_LOG_DIR`` is
-    ``log_dir`` if given.
+    ``log_dir`` if given, and then, unless the environment names a Fast DDS profile of its own,
+    the nodes get :data:`DISCOVERY_PROFILE` (written there).
     """
     env = dict(os.environ if base is None else base)
     if domain_id is not None:
@@ -249,6 +282,8 @@ def ros_environment(domain_id: int | None = None, log_dir: str | os.PathLike | N
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if log_dir is not None:
         env["ROS_LOG_DIR"] = str(log_dir)
+        if not env.get(DISCOVERY_PROFILE_VARIABLE):
+            env[DISCOVERY_PROFILE_VARIABLE] = str(discovery_profile(log_dir))
     return env
 
 
@@ -559,6 +594,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     plan = plan or LaunchPlan()
     observers = 1 if record_path is None else 2
     parameters = node_parameters(scenario, mode, real_time_factor)
+    # The launcher activates the plant only once every loop writer has matched its readers
+    # (BringUp): the plant's wait for the other links to finish matching is not needed.
+    parameters["plant_node"]["start_delay_s"] = 0.0
     # the launcher's wait before it activates (BringUp), not the nodes': the next node + its observers
     expected_readers = {name: 1 + plan.observer_count(name, observers) for name in NODE_NAMES}
     for overrides in (plan.parameters, parameter_overrides or {}):
@@ -898,6 +936,9 @@ def _main(argv: list[str] | None) -> int:
     except ParameterError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    if not os.environ.get(DISCOVERY_PROFILE_VARIABLE):
+        # this process's participant announces itself as often as the nodes' (read at rclpy.init)
+        os.environ[DISCOVERY_PROFILE_VARIABLE] = str(discovery_profile(tempfile.mkdtemp(prefix="edt_dds_")))
     try:
         outcome = run_launch(setup, args.mode, args.real_time_factor, args.timeout,
                              log_dir=args.log_dir, progress=not args.json, record_path=args.record,
