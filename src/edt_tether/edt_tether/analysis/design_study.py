@@ -83,9 +83,10 @@ def _hold(res_u_ohm: float, quadrant: int, gain: str) -> Scenario:
                     linear_gain=gain)
 
 
-#: Probe rings of each round of :func:`_probe_radii` (ring indices into PROBE_RADII_M, from, to);
-#: the centre probe runs in the first round.
-RING_ROUNDS = ((0, 3), (3, 5), (5, len(PROBE_RADII_M)))
+#: Probe rings of each round of :func:`_probe_radii` (ring indices into PROBE_RADII_M, from, to):
+#: one ring a round, the centre probe with the first. Measured on the full report's 104 sets:
+#: 14.9 M kernel steps, against 16.5 M in three rounds and 20.0 M for every probe.
+RING_ROUNDS = tuple((ring, ring + 1) for ring in range(len(PROBE_RADII_M)))
 
 
 def _ring_probes(first_ring: int, last_ring: int) -> range:
