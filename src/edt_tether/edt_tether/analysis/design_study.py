@@ -129,10 +129,14 @@ def gain_search(quick: bool, tick: Tick | None = None,
     from edt_tether import batch
 
     keys = [(r, q) for r in _search_res_u(quick) for q in (3, 4)]
+    # The probes of an equilibrium, prepared once; each candidate replaces their law.
+    probes = {(res_u, quadrant): [batch.prepare(s) for s in probe_scenarios(_hold(res_u, quadrant, "poles"),
+                                                                           res_u, res_u)]
+              for res_u, quadrant in keys}
     sets, labels = [], []
     for degree, weight in _search_candidates(quick):
         for res_u, quadrant in keys:
-            cases = [batch.prepare(s) for s in probe_scenarios(_hold(res_u, quadrant, "poles"), res_u, res_u)]
+            cases = probes[(res_u, quadrant)]
             gain = design.lqr_gain(cases[0].target, degree, weight)
             law = linear_law(cases[0].target, gain)
             sets.append([case._replace(law=law) for case in cases])
