@@ -83,9 +83,10 @@ def _hold(res_u_ohm: float, quadrant: int, gain: str) -> Scenario:
                     linear_gain=gain)
 
 
-#: Probe rings of each round of :func:`_probe_radii` (ring indices into PROBE_RADII_M, from, to);
-#: the centre probe runs in the first round.
-RING_ROUNDS = ((0, 3), (3, 5), (5, len(PROBE_RADII_M)))
+#: Probe rings of each round of :func:`_probe_radii` (ring indices into PROBE_RADII_M, from, to):
+#: one ring a round, the centre probe with the first. Measured on the full report's 104 sets:
+#: 14.9 M kernel steps, against 16.5 M in three rounds and 20.0 M for every probe.
+RING_ROUNDS = tuple((ring, ring + 1) for ring in range(len(PROBE_RADII_M)))
 
 
 def _ring_probes(first_ring: int, last_ring: int) -> range:
@@ -128,10 +129,14 @@ def gain_search(quick: bool, tick: Tick | None = None,
     from edt_tether import batch
 
     keys = [(r, q) for r in _search_res_u(quick) for q in (3, 4)]
+    # The probes of an equilibrium, prepared once; each candidate replaces their law.
+    probes = {(res_u, quadrant): [batch.prepare(s) for s in probe_scenarios(_hold(res_u, quadrant, "poles"),
+                                                                           res_u, res_u)]
+              for res_u, quadrant in keys}
     sets, labels = [], []
     for degree, weight in _search_candidates(quick):
         for res_u, quadrant in keys:
-            cases = [batch.prepare(s) for s in probe_scenarios(_hold(res_u, quadrant, "poles"), res_u, res_u)]
+            cases = probes[(res_u, quadrant)]
             gain = design.lqr_gain(cases[0].target, degree, weight)
             law = linear_law(cases[0].target, gain)
             sets.append([case._replace(law=law) for case in cases])
