@@ -129,3 +129,30 @@ def test_an_extra_observer_does_not_alter_the_lockstep_run(ros, monkeypatch: pyt
     assert len(outcome.result.time_s) == 301
     assert np.array_equal(outcome.result.state_array, plain.result.state_array)
     assert outcome.result.res_u_applied_ohm == plain.result.res_u_applied_ohm
+
+
+def test_plant_takes_its_start_from_the_run_plan_and_refuses_another_runs(ros, tmp_path) -> None:
+    """The run plan is used, not solved again: a plan whose start equilibrium is moved by 1 m
+    moves the plant's state 0 by 1 m; a plan made for another Res_u is refused at configure."""
+    import json
+
+    from edt_tether.plan import write_plan
+    from edt_tether.scenario import build
+    from system_harness import stand_in_for_plant_peers
+
+    setup = build(SHORT)
+    path = write_plan(setup, tmp_path / "plan.json")
+    document = json.loads(path.read_text(encoding="utf-8"))
+    document["start"]["x_m"] += 1.0
+    path.write_text(json.dumps(document), encoding="utf-8")
+    probe = ros.probe()
+    states, _actuator = stand_in_for_plant_peers(probe)
+    ros.processes.start_node("plant_node", extra=["-p", f"run_plan:={path}"])
+    wait_until(lambda: states, START_TIMEOUT_S, "state 0", ros.processes)
+    assert states[0].step == 0 and states[0].x_m == setup.start.x_m + 1.0
+    assert states[0].y_m == setup.start.y_m
+    other = ros.processes.start_node("plant_node", extra=["-r", "__node:=plant_other", "-p",
+                                                         f"run_plan:={path}", "-p", "from_res_u_ohm:=12.0"])
+    assert other.popen.wait(START_TIMEOUT_S) == 2
+    lines = [line for line in other.stderr().splitlines() if line.strip()]
+    assert len(lines) == 1 and "was made for from_res_u_ohm = 10.0, the node has 12.0" in lines[0], lines

@@ -3,6 +3,7 @@
 controller_node:
   ros__parameters:
     autostart: true                      # configure + activate at start-up (false: wait for a lifecycle manager, as edt launch)
+    run_plan: ""                         # edt launch's JSON run plan (equilibria, schedule); empty: solve here
     use_sim_time: true
     controller: fl                       # linear | fl | hybrid | scheduled
     from_res_u_ohm: 10.0                 # Res_u of the start equilibrium [ohm]

@@ -3,6 +3,7 @@
 plant_node:
   ros__parameters:
     autostart: true                      # configure + activate at start-up (false: wait for a lifecycle manager, as edt launch)
+    run_plan: ""                         # edt launch's JSON run plan (equilibria, schedule); empty: solve here
     mode: lockstep                       # lockstep | realtime
     real_time_factor: 1000.0             # realtime mode: sim seconds per wall second
     duration_s: 60000.0                  # 30,000 s maneuver + 30,000 s settle [s]

@@ -151,8 +151,25 @@ def _schedule(base, from_res_u_ohm: float, to_res_u_ohm: float) -> tuple[Stage, 
     return tuple(stages)
 
 
+#: Schedules computed by another process of the run (:mod:`edt_tether.plan`), by
+#: :func:`_planned_key`; :func:`schedule_for` takes them instead of probing again.
+_PLANNED: dict[tuple, tuple[Stage, ...]] = {}
+
+
+def _planned_key(scenario, from_res_u_ohm: float, to_res_u_ohm: float) -> tuple:
+    return (float(from_res_u_ohm), float(to_res_u_ohm), scenario.quadrant, scenario.linear_gain,
+            float(scenario.schedule_margin), tuple(scenario.poles_per_s))
+
+
+def use_planned_schedule(scenario, stages: tuple[Stage, ...]) -> None:
+    """Take ``stages`` (a run plan's, for ``scenario``'s maneuver) for ``schedule_for``."""
+    key = _planned_key(scenario, stages[0].equilibrium.res_u_ohm, stages[-1].equilibrium.res_u_ohm)
+    _PLANNED[key] = stages
+
+
 def schedule_for(scenario, start: Equilibrium, target: Equilibrium) -> tuple[Stage, ...]:
-    """The stages of ``scenario``'s maneuver start -> target (cached per probe-relevant keys).
+    """The stages of ``scenario``'s maneuver start -> target (cached per probe-relevant keys;
+    a run plan's schedule, :func:`use_planned_schedule`, if one was given for it).
 
     Raises
     ------
@@ -163,6 +180,9 @@ def schedule_for(scenario, start: Equilibrium, target: Equilibrium) -> tuple[Sta
     if start.quadrant != target.quadrant:
         raise ParameterError("controller = 'scheduled' needs the start and target in one quadrant "
                              f"(got {start.quadrant} -> {target.quadrant}): the current vanishes between")
+    planned = _PLANNED.get(_planned_key(scenario, start.res_u_ohm, target.res_u_ohm))
+    if planned is not None:
+        return planned
     return _schedule(_probe_base(scenario), float(start.res_u_ohm), float(target.res_u_ohm))
 
 

@@ -71,6 +71,7 @@ from rclpy.task import Future
 
 from edt_tether.contract import CONTROLLER_NODE, MANEUVER_ACTION
 from edt_tether.control.base import Controller
+from edt_tether.control.scheduled import use_planned_schedule
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium
 from edt_tether.model.errors import ParameterError, TetherModelError
@@ -88,12 +89,15 @@ from edt_tether.nodes.common import (
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
     JOIN_SETTLE_SPEC,
+    RUN_PLAN_SPEC,
     TETHER_SPECS,
+    ConfigError,
     NodeParameters,
     ParamSpec,
     named_equilibrium,
     scenario_from_values,
 )
+from edt_tether.plan import PLAN_KEYS, read_plan
 from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
 from edt_tether.settings import setting
 
@@ -103,6 +107,8 @@ SCENARIO_FIELDS = ("controller", "from_res_u_ohm", "quadrant", "to_res_u_ohm", "
                    "maneuver_time_s", "poles_per_s", "linear_gain", "k1_per_s", "k2_per_s2", "implicit_fl",
                    "switch_radius_m", "schedule_margin", "control_period_s", "divergence_error_m",
                    "convergence_x_tolerance_m", "convergence_y_bound_m", "tether")
+#: The plan keys the controller has as parameters (compared with a run plan's).
+CONTROLLER_PLAN_KEYS = tuple(key for key in PLAN_KEYS if key in SCENARIO_FIELDS)
 #: A change of these starts a new maneuver; other law settings keep the maneuver in progress.
 RETARGET_PARAMETERS = ("to_res_u_ohm", "to_quadrant")
 #: |x|, |y| of a state beyond this (m) is not a relative position of a tethered pair.
@@ -158,6 +164,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "farther than this", "ohm", 1.0e-9, 1.0e6),
     ParamSpec("actuator_mismatch_time_s", float, "sim time a mismatch must last to be an ERROR "
               "(actuator not following; 0: check off)", "s", 0.0, 1.0e9),
+    RUN_PLAN_SPEC,
     JOIN_SETTLE_SPEC,
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
@@ -200,6 +207,7 @@ class ControllerNode(ManagedNode):
 
     def configure(self) -> None:
         self._model = None  # a new configure (after cleanup) starts from the parameters again
+        self._use_run_plan()
         self.params.validate_all()
         values = self.params.values
         scenario, target = self._candidate
@@ -239,6 +247,23 @@ class ControllerNode(ManagedNode):
         self._report_law()
         self.get_logger().info(
             f"{scenario.controller} law ready: target ({target.x_m:.1f}, {target.y_m:.1f}) m")
+
+    def _use_run_plan(self) -> None:
+        """The run plan's equilibria and schedule (``run_plan``; empty: solved here)."""
+        path = self.params.values["run_plan"]
+        if not path:
+            return
+        try:
+            scenario = scenario_from_values(self.params.values, SCENARIO_FIELDS)
+            plan = read_plan(path, scenario, CONTROLLER_PLAN_KEYS)
+        except ParameterError as error:
+            raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
+        self._equilibria.update(plan.equilibria())
+        if plan.schedule is not None:
+            use_planned_schedule(scenario, plan.schedule)
+        self.get_logger().info(f"run plan {path}: {len(plan.equilibria())} equilibria"
+                               + (f", a schedule of {len(plan.schedule)} stages" if plan.schedule else "")
+                               + " (not solved again)")
 
     def _equilibrium(self, name: str, res_u_ohm: float, quadrant: int, scenario: Scenario) -> Equilibrium:
         key = (res_u_ohm, quadrant)

@@ -147,6 +147,9 @@ OBSERVER_COUNT_SPEC = ParamSpec("observer_count", int, "readers besides the loop
                                 "observer, recorders) that the node's loop writer must have matched "
                                 "before its first sample (the plant: on every loop topic)", low=0,
                                 high=64, read_only=True)
+RUN_PLAN_SPEC = ParamSpec("run_plan", str, "JSON run plan of edt launch (edt_tether.plan: equilibria, "
+                          "schedule solved once per run); empty: the node solves them itself",
+                          read_only=True)
 JOIN_SETTLE_SPEC = ParamSpec("join_settle_s", float, "wall time the node holds its first loop samples, "
                              "then answers only the newest valid one (a respawn receives up to 1000 "
                              "old samples at once; 0: off)", "s", 0.0, 10.0, read_only=True)

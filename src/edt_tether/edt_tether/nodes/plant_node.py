@@ -69,6 +69,7 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
+    RUN_PLAN_SPEC,
     TETHER_SPECS,
     ConfigError,
     NodeParameters,
@@ -77,6 +78,7 @@ from edt_tether.nodes.params import (
     scenario_from_values,
 )
 from edt_tether.nodes.standard_messages import VIEWER_QOS, subsatellite_position, tether_marker
+from edt_tether.plan import read_plan
 from edt_tether.scenario import initial_state
 from edt_tether.viz import VIEWER_DEFAULT_RATE_HZ, ViewerThrottle
 
@@ -85,6 +87,8 @@ NODE_NAME = PLANT_NODE
 SCENARIO_FIELDS = ("from_res_u_ohm", "quadrant", "initial_offset_m", "control_period_s", "substep_s",
                    "duration_s", "tether")
 MODES = ("lockstep", "realtime")
+#: The plan keys the plant has as parameters (compared with a run plan's).
+PLANT_PLAN_KEYS = ("from_res_u_ohm", "quadrant", "tether")
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("mode", str, "lockstep: advance one period per actuator state of the current step; "
@@ -120,6 +124,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "lockstep_timeouts); 0 waits for ever", "s", 0.0, 3600.0),
     ParamSpec("max_applied_res_u_ohm", float, "an ActuatorState applying more is refused as out of "
               "range (default: the laws' open-circuit command)", "ohm", 1.0, 1.0e12),
+    RUN_PLAN_SPEC,
     DIAGNOSTICS_SPEC,
 ) + TETHER_SPECS
 
@@ -138,8 +143,11 @@ class PlantNode(ManagedNode):
         try:
             scenario = scenario_from_values(values, SCENARIO_FIELDS)
             model = TetherModel(scenario.tether)
-            start = named_equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
-                                      scenario.tether)
+            if values["run_plan"]:  # the launcher's solve, not again here
+                start = read_plan(values["run_plan"], scenario, PLANT_PLAN_KEYS).start
+            else:
+                start = named_equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
+                                          scenario.tether)
         except ParameterError as error:
             raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
         self._plant = TetherPlant(model, initial_state(scenario, start), scenario.substep_s)

@@ -609,6 +609,12 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         log_dir = tempfile.mkdtemp(prefix="edt_launch_", dir=parent)
     log_dir = Path(log_dir)
     log_dir.mkdir(parents=True, exist_ok=True)
+    # the run's solves (equilibria, gains, the schedule), done once here for every node
+    from edt_tether.plan import write_plan
+
+    plan_path = write_plan(setup, log_dir / "run_plan.json")
+    for node_name in ("plant_node", "controller_node"):
+        parameters[node_name].setdefault("run_plan", str(plan_path))
     env = ros_environment(domain_id, log_dir)
     final_step = int(round(scenario.duration_s / scenario.control_period_s))
     started = time.monotonic()
