@@ -124,6 +124,7 @@ def _observer_with(steps_with_command: set[int], states: range, state_res_u: dic
     observer = SimpleNamespace(states={}, commands={}, applied={}, state_res_u=state_res_u,
                                diagnostics={}, first_state_wall=None, last_applied_wall=0.0)
     observer.counter = lambda node, key, default=0: default
+    observer.value = lambda node, key: None  # no /diagnostics value reported
     for step in states:
         observer.states[step] = (float(step), 0.0, -1.0, 0.0)
         if step in steps_with_command:

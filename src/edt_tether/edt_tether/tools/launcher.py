@@ -107,6 +107,13 @@ DIAGNOSTICS_GRACE_S = 2.0
 QUIET_S = 0.1
 #: Messages of a failed run still in flight when the ERROR arrives get this long (s).
 FAILURE_GRACE_S = 0.3
+#: Wall time without any loop message after which a started run counts as stalled (s); in
+#: realtime at least three wall periods. A stopped node (SIGSTOP) is named. Not checked for
+#: RESPAWN_GRACE_S after a node exit (a respawned node takes a moment to rejoin).
+STALL_S = 3.0
+RESPAWN_GRACE_S = 10.0
+#: Parameters every node takes besides its SPECS.
+COMMON_PARAMETERS = ("use_sim_time", "autostart")
 
 _PR_SET_PDEATHSIG = 1
 try:
@@ -116,11 +123,15 @@ except (OSError, AttributeError):  # not Linux: children are only stopped by sto
 
 
 class LaunchError(Exception):
-    """The run could not complete; ``exit_code`` is what ``edt launch`` exits with."""
+    """The run could not complete; ``exit_code`` is what ``edt launch`` exits with.
+
+    ``outcome``: what the launcher had collected when the run ended this way (a node died, the
+    loop stalled, a timeout), its summary marked ``partial``; None if nothing had run yet."""
 
     def __init__(self, message: str, exit_code: int) -> None:
         super().__init__(message)
         self.exit_code = exit_code
+        self.outcome: LaunchOutcome | None = None
 
 
 @dataclass
@@ -215,6 +226,59 @@ def node_parameters(scenario: Scenario, mode: str = "lockstep",
                   for module in (plant_node, controller_node, actuator_node)}
     parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor))
     return parameters
+
+
+def check_node_values(parameters: Mapping[str, Mapping[str, Any]], where: str = "launch.parameters") -> None:
+    """Refuse, before anything starts, a value a node would refuse (one definition: the node's
+    specs, i.e. settings.py), an unknown parameter or an impossible combination.
+
+    Raises
+    ------
+    ParameterError
+        ``launch.parameters.<node>.<name> = ...: must be ...`` (one line, naming the key).
+    """
+    from edt_tether.nodes import actuator_node, controller_node, plant_node
+    from edt_tether.nodes.params import scenario_from_values
+
+    for module in (plant_node, controller_node, actuator_node):
+        values = parameters.get(module.NODE_NAME, {})
+        specs = {spec.name: spec for spec in module.SPECS}
+        for name, value in values.items():
+            key = f"{where}.{module.NODE_NAME}.{name}"
+            if name in COMMON_PARAMETERS:
+                continue
+            spec = specs.get(name)
+            if spec is None:
+                raise ParameterError(f"{key}: {module.NODE_NAME} has no parameter {name!r}")
+            reason = spec.check(value)
+            if reason is not None:
+                raise ParameterError(f"{where}.{module.NODE_NAME}: {reason}")
+        try:
+            scenario_from_values({n: v for n, v in values.items() if n in specs}, module.SCENARIO_FIELDS)
+        except (ParameterError, TypeError, ValueError) as error:
+            raise ParameterError(f"{where}.{module.NODE_NAME}: {error}") from None
+
+
+def check_faults(plan: LaunchPlan, scenario: Scenario) -> None:
+    """Refuse a scheduled kill that can never fire (after the run's end)."""
+    for fault in plan.kills:
+        if fault.at_s > scenario.duration_s:
+            raise ParameterError(f"kill {fault.node}: at_s = {fault.at_s:g} s is after the run's end "
+                                 f"(duration_s = {scenario.duration_s:g} s): it would never fire")
+
+
+def stopped_processes(processes: Sequence[NodeProcess]) -> list[NodeProcess]:
+    """The processes in state T (stopped, e.g. by SIGSTOP), from /proc (Linux; else none)."""
+    stopped = []
+    for process in processes:
+        try:
+            with open(f"/proc/{process.popen.pid}/stat", "rb") as handle:
+                state = handle.read().rsplit(b")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue
+        if state in (b"T", b"t"):
+            stopped.append(process)
+    return stopped
 
 
 def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: str | os.PathLike,
@@ -367,6 +431,8 @@ def stop_nodes(processes: Sequence[NodeProcess], sigint_timeout_s: float = 5.0,
         for process in running:
             try:
                 os.killpg(process.popen.pid, sig)
+                # a stopped node (SIGSTOP) handles the signal only once continued
+                os.killpg(process.popen.pid, signal.SIGCONT)
             except ProcessLookupError:
                 pass
         deadline = time.monotonic() + timeout_s
@@ -602,6 +668,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     for overrides in (plan.parameters, parameter_overrides or {}):
         for node_name, values in overrides.items():
             parameters[node_name].update(values)
+    # what a node would refuse is refused here, before any process starts (exit 2)
+    check_node_values(parameters)
+    check_faults(plan, scenario)
     if log_dir is None:
         parent = os.environ.get("ROS_LOG_DIR") or None
         if parent is not None:
@@ -635,6 +704,10 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     recorder = None
     observer = executor = None
     processes_started = time.monotonic()
+    failure: str | None = None
+    notes: list[str] = []
+    launch_error: LaunchError | None = None
+    codes: dict[str, int | None] = {}
     try:
         observer = _Observer(context, plan.observed_topic(TETHER_STATE_TOPIC), namespace)
         if record_path is not None:
@@ -668,6 +741,11 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                         event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
                               f"as scheduled for t = {fault.at_s:g} s")
 
+        last_exit = [-math.inf]
+
+        def sim_now_s() -> float:
+            return max(observer.newest_step, 0) * scenario.control_period_s
+
         def supervise() -> None:
             """Report exits; respawn or stop (``plan.on_node_exit``)."""
             for process in injectors:
@@ -681,6 +759,7 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 why = (f" (killed as scheduled for t = {killed.pop(process.name):g} s)"
                        if process.name in killed else "")
                 text = f"{process.name} exited with {_status_text(code)}{why}"
+                last_exit[0] = time.monotonic()
                 if (plan.on_node_exit == "respawn" and process.name in RESPAWNABLE
                         and process.respawns < plan.max_respawns):
                     processes[index] = respawn(process, env, log_dir)
@@ -691,11 +770,24 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 policy = ("respawn limit reached" if plan.on_node_exit == "respawn"
                           and process.name in RESPAWNABLE else f"on_node_exit: {plan.on_node_exit}"
                           if process.name in RESPAWNABLE else "the plant is never respawned")
-                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
-                                  f"[{policy}]{_tail(process)}", EXIT_NODE_DIED)
+                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} [{policy}] "
+                                  f"at sim time t = {sim_now_s():g} s{_tail(process)}", EXIT_NODE_DIED)
+
+        stall_s = STALL_S if mode == "lockstep" else max(
+            STALL_S, 3.0 * scenario.control_period_s / real_time_factor)
+
+        def check_stall(now: float) -> None:
+            """No loop message for stall_s of wall time in a started run: name a stopped node."""
+            if (not observer.states or time.perf_counter() - observer.last_receipt_wall < stall_s
+                    or now - last_exit[0] < RESPAWN_GRACE_S):
+                return
+            stopped = stopped_processes(processes + injectors)
+            who = (", ".join(f"{p.name} (pid {p.popen.pid}) is stopped" for p in stopped) if stopped
+                   else "every process is running")
+            raise LaunchError(f"the loop stalled at sim time t = {sim_now_s():g} s: no loop message for "
+                              f"{stall_s:g} s of wall time; {who}", EXIT_TIMEOUT)
 
         matched = False
-        failure: str | None = None
         failure_wall = 0.0
         last_poll = last_status = 0.0
         while True:
@@ -714,6 +806,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             if now - last_poll >= 0.1:
                 last_poll = now
                 supervise()
+                if matched and failure is None:
+                    check_stall(now)
                 if not matched and now - started > startup_timeout_s:
                     raise LaunchError(f"nodes not active after {startup_timeout_s:g} s: waiting for "
                                       f"{bring_up.waiting_for()}", EXIT_TIMEOUT)
@@ -737,7 +831,6 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         say("run complete; draining the last messages and the final diagnostics")
         last_step = final_step if failure is None else max(observer.applied, default=-1)
         deadline = time.monotonic() + DIAGNOSTICS_GRACE_S
-        notes: list[str] = []
         # The three topics arrive through three readers: the final ActuatorState may be taken
         # before the last states or commands, so spin until nothing has come for a while.
         while (observer.reported_step("controller_node", "last_step") < last_step
@@ -750,11 +843,27 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 break
             executor.spin_once(timeout_sec=0.01)
         supervise()
+    except LaunchError as error:
+        launch_error = error
     finally:
         if recorder is not None:
             recorder.stop()
         codes = stop_nodes(processes + injectors)
         close_context(context, [] if observer is None else [observer.node], executor)
+    if launch_error is not None:
+        if observer is not None and observer.states and launch_error.exit_code != EXIT_USAGE:
+            # what was collected up to here, marked partial (edt launch writes it)
+            launch_error.outcome = _outcome(observer, setup, mode, plan, failure or str(launch_error),
+                                            codes, log_dir, notes, events, processes_started)
+            launch_error.outcome.summary.update(partial=True, partial_reason=str(launch_error))
+        raise launch_error
+    return _outcome(observer, setup, mode, plan, failure, codes, log_dir, notes, events, processes_started)
+
+
+def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchPlan, failure: str | None,
+             codes: dict[str, int | None], log_dir: Path, notes: list[str], events: list[str],
+             processes_started: float) -> LaunchOutcome:
+    """The outcome of the samples ``observer`` collected (``failure``: the run's, if any)."""
     result, missing, first = _fill_result(observer, setup, failure, contiguous=mode == "lockstep",
                                           fill_gaps=plan.faulty)
     if missing:
@@ -772,10 +881,10 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
         summary["res_u_commanded_min_ohm"] = law_min_ohm
     steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
     # process start to the first control step (the first command the observer received)
-    startup_s = (None if observer is None or observer.first_command_wall is None
+    startup_s = (None if observer.first_command_wall is None
                  else observer.first_command_wall - processes_started)
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events,
-                   startup_s=startup_s)
+                   startup_s=startup_s, partial=False)
     return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
 
 
@@ -904,6 +1013,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _write_outputs(args: argparse.Namespace, outcome: LaunchOutcome) -> list[str]:
+    """``--summary``, ``--csv`` and ``--plot`` of ``outcome``; the files written."""
+    written = []
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(outcome.summary, indent=2) + "\n", encoding="utf-8")
+        written.append(args.summary)
+    if args.csv:
+        outcome.result.write_csv(args.csv)
+        written.append(args.csv)
+    if args.plot and outcome.result.time_s:
+        write_plot(outcome, args.plot)
+        written.append(args.plot)
+    return written
+
+
 def _raise_interrupt(_signum: int, _frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -951,7 +1075,18 @@ def _main(argv: list[str] | None) -> int:
                              live_status=sys.stderr.isatty(), plan=plan, namespace=namespace)
     except LaunchError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
+        if error.outcome is not None:
+            written = _write_outputs(args, error.outcome)
+            steps = error.outcome.summary.get("steps", 0)
+            print(f"edt launch: partial results ({steps} complete steps, summary marked partial)"
+                  + (f" written to {', '.join(written)}" if written else "")
+                  + (f"; recording {args.record}" if args.record else ""), file=sys.stderr)
+            if args.json:
+                print(json.dumps(error.outcome.summary, indent=2))
         return error.exit_code
+    except ParameterError as error:  # a node value or fault refused before anything started
+        print(f"edt launch: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
     except OSError as error:  # --record FILE not writable
         print(f"edt launch: error: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -962,12 +1097,7 @@ def _main(argv: list[str] | None) -> int:
             print(f"edt launch: {text}", file=sys.stderr)
     summary = outcome.summary
     text = json.dumps(summary, indent=2)
-    if args.summary:
-        Path(args.summary).write_text(text + "\n", encoding="utf-8")
-    if args.csv:
-        outcome.result.write_csv(args.csv)
-    if args.plot and outcome.result.time_s:
-        write_plot(outcome, args.plot)
+    _write_outputs(args, outcome)
     if args.json:
         print(text)
     else:
