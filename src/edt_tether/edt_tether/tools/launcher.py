@@ -623,7 +623,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     live_status : while the run goes, keep one status line on stderr (sim time, real-time
         factor, distance to the target, Res); for a terminal, not for logs.
     namespace : the run's ROS namespace: every node, the observer and the recorder resolve the
-        loop topics and the action in it (``/clock`` and ``/diagnostics`` stay global), so runs
+        loop topics and the action in it (the nodes' ``/clock`` is ``/<ns>/clock``, ``/diagnostics``
+        stays global), so runs
         in different namespaces share a domain.
     record_path : also record the loop topics, /clock and /diagnostics to this MCAP file
         (:class:`edt_tether.tools.record.Recorder` on the observer's node; the plant waits for
@@ -987,7 +988,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--mode", choices=MODES, default="lockstep")
     parser.add_argument("--namespace", default="/", metavar="NS",
                         help="ROS namespace of the run: the nodes, the loop topics and the action "
-                        "(/NS/edt/tether_state, /NS/maneuver); /clock and /diagnostics stay global. "
+                        "(/NS/edt/tether_state, /NS/maneuver) and their sim time (/NS/clock); "
+                        "/diagnostics stays global. "
                         "Runs in different namespaces share a ROS domain (default: /)")
     parser.add_argument("--real-time-factor", type=float, default=DEFAULT_REAL_TIME_FACTOR, metavar="X",
                         help="realtime mode: sim seconds per wall second "
