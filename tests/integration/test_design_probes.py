@@ -51,6 +51,18 @@ def test_known_outcomes_are_reused_across_calls(sets) -> None:
 def test_equal_kernel_inputs_mean_equal_bytes_and_outcome(sets) -> None:
     case = sets[0][3]
     copy = batch.prepare(case.scenario)
-    assert batch.kernel_input_bytes(copy) == batch.kernel_input_bytes(case)
-    assert batch.kernel_input_bytes(sets[0][4]) != batch.kernel_input_bytes(case)  # another offset
+    assert copy.law is not case.law  # built again, not shared
+    same, other_offset, shared_law = batch.kernel_input_bytes([copy, sets[0][4], case])
+    assert same == shared_law
+    assert other_offset != same
     np.testing.assert_array_equal(batch.run([copy]), batch.run([case]))
+
+
+def test_tables_of_shared_settings_equal_tables_of_copies(sets) -> None:
+    """_table flattens an object shared by many cases once; the table is that of fresh copies."""
+    law = sets[0][0].law
+    cases = [case._replace(law=law) for case in sets[0][:10]]  # one law object, as in the gain search
+    copies = [case._replace(law=law._replace(), constants=case.constants._replace()) for case in cases]
+    assert copies[0].law is not copies[1].law and copies[0].law == law
+    for shared, fresh in zip(batch._case_tables(cases), batch._case_tables(copies), strict=True):
+        np.testing.assert_array_equal(shared, fresh)

@@ -138,8 +138,18 @@ def flat_fields(values: tuple) -> list[float]:
 
 
 def _table(rows: Sequence[tuple]) -> np.ndarray:
-    """NamedTuples of numbers (bools, ints, floats) as a 2-D float array, fields in order."""
-    return np.array([flat_fields(row) for row in rows], dtype=float).reshape(len(rows), -1)
+    """NamedTuples of numbers (bools, ints, floats) as a 2-D float array, fields in order.
+
+    Cases share settings objects (a model's constants, one law for a probe set), so each
+    distinct object is flattened once (by identity: every row stays alive during the call)."""
+    flattened: dict[int, list[float]] = {}
+    table = []
+    for row in rows:
+        flat = flattened.get(id(row))
+        if flat is None:
+            flat = flattened[id(row)] = flat_fields(row)
+        table.append(flat)
+    return np.array(table, dtype=float).reshape(len(rows), -1)
 
 
 #: Threads :func:`run` and :func:`run_recorded` split a batch over (see :func:`kernel_threads`).
@@ -193,10 +203,11 @@ def _case_tables(cases: Sequence[PreparedCase]) -> list[np.ndarray]:
     return [_table([getattr(case, name) for case in cases]) for name in _KERNEL_INPUTS]
 
 
-def kernel_input_bytes(case: PreparedCase) -> bytes:
-    """Everything the kernels read of a case, as bytes: two cases with the same bytes have the
+def kernel_input_bytes(cases: Sequence[PreparedCase]) -> list[bytes]:
+    """Everything the kernels read of each case, as bytes: two cases with the same bytes have the
     same outcome row and samples (the kernels are deterministic functions of their inputs)."""
-    return np.array(flat_fields(tuple(getattr(case, name) for name in _KERNEL_INPUTS)), dtype=float).tobytes()
+    tables = _case_tables(cases)
+    return [b"".join(table[index].tobytes() for table in tables) for index in range(len(cases))]
 
 
 def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:

@@ -112,7 +112,7 @@ def _probe_radii(cases: Sequence[Sequence], known: dict[bytes, np.ndarray] | Non
     whole = list(range(len(cases)))
     for first_ring, last_ring in RING_ROUNDS:
         positions = [(s, p) for s in whole for p in _ring_probes(first_ring, last_ring)]
-        keys = [batch.kernel_input_bytes(cases[s][p]) for s, p in positions]
+        keys = batch.kernel_input_bytes([cases[s][p] for s, p in positions])
         missing = {key: cases[s][p] for key, (s, p) in zip(keys, positions, strict=True) if key not in known}
         known.update(zip(missing, batch.run(list(missing.values())), strict=True))
         for key, (s, p) in zip(keys, positions, strict=True):
