@@ -82,6 +82,27 @@ def test_configure_refusal_names_the_parameter_and_stays_unconfigured(ros) -> No
     assert "Traceback" not in ros.processes.started[0].stderr()
 
 
+def test_a_transition_the_state_lacks_is_refused_and_the_node_lives_on(ros) -> None:
+    # rclpy alone raises out of the executor here: `ros2 lifecycle set` twice killed the node
+    probe = ros.probe()
+    diagnostics = probe.watch_diagnostics()
+    ros.processes.start_node("actuator_node", extra=list(launcher.MANAGED_ARGS))
+    wait_until(lambda: "actuator_node" in diagnostics, START_TIMEOUT_S, "the actuator's /diagnostics",
+               ros.processes)
+    assert not _change(probe, "actuator_node", ACTIVATE)  # unconfigured has no activate
+    assert _state(probe, "actuator_node") == "unconfigured"
+    assert _change(probe, "actuator_node", CONFIGURE)
+    assert not _change(probe, "actuator_node", CONFIGURE)  # inactive has no configure
+    assert _state(probe, "actuator_node") == "inactive"
+    wait_until(lambda: diagnostics["actuator_node"].get("refused_transitions") == "2", 10.0,
+               "refused_transitions = 2 on /diagnostics", ros.processes)
+    process = ros.processes.started[0]
+    assert process.alive()
+    refused = "refused: not available in state 'unconfigured' (available: configure, shutdown)"
+    assert refused in process.stderr()
+    assert "Traceback" not in process.stderr()
+
+
 def test_deactivated_plant_pauses_and_resumes_on_the_offline_trajectory(ros) -> None:
     scenario = Scenario(duration_s=20000.0, maneuver_time_s=10000.0)
     probe = ros.probe()

@@ -466,6 +466,11 @@ class ManagedNode(LifecycleNodeMixin, EdtNode):
     def __init__(self, node_name: str) -> None:
         EdtNode.__init__(self, node_name)
         LifecycleNodeMixin.__init__(self)
+        # rclpy's change_state service raises RCLError out of the executor (the process dies)
+        # on a transition the current state does not have, e.g. a second `ros2 lifecycle set
+        # plant_node configure`; such a request is answered success = false instead.
+        self._change_state_unguarded = self._service_change_state.callback
+        self._service_change_state.callback = self._change_state_if_available
         self.autostart = bool(self.declare_parameter(
             "autostart", True, ParameterDescriptor(
                 description="configure and activate at start-up without a lifecycle manager "
@@ -480,6 +485,22 @@ class ManagedNode(LifecycleNodeMixin, EdtNode):
         self._last_readers_wall = -math.inf
         self._starting_by_itself = False
         self.diagnostics.set(lifecycle="unconfigured")
+
+    def _change_state_if_available(self, request: Any, response: Any) -> Any:
+        """The change_state service: a transition the current state has, else success = false,
+        a warning naming the state, and ``refused_transitions`` counted on /diagnostics."""
+        transition = request.transition
+        available = self._state_machine.available_transitions  # (id, label, start, ..., goal, ...)
+        if any((transition.label and transition.label == label) or (not transition.label and
+               transition.id == transition_id) for transition_id, label, *_ in available):
+            return self._change_state_unguarded(request, response)
+        state = self._state_machine.current_state[1]
+        self.get_logger().warning(f"lifecycle transition {transition.label or transition.id} refused: "
+                                  f"not available in state {state!r} (available: "
+                                  f"{', '.join(label for _id, label, *_ in available) or 'none'})")
+        self.diagnostics.count("refused_transitions")
+        response.success = False
+        return response
 
     # ---- hooks of the subclasses
     def configure(self) -> None:

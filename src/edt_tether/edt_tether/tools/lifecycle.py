@@ -34,7 +34,9 @@ TARGET_STATES = {"configure": "inactive", "activate": "active"}
 ACTIVATION_ORDER = (CONTROLLER_NODE, ACTUATOR_NODE, PLANT_NODE)
 #: An unanswered request is followed by a get_state after this long (s): rmw_fastrtps drops a
 #: response whose reply writer has not matched the client yet (ros2/rmw_fastrtps#390), and a
-#: transition must not be sent twice blindly (the second one would be refused).
+#: transition must not be sent twice blindly. A node that was only slow (a loaded machine)
+#: still gets it twice; it refuses the second, and a refusal counts as one only if the node's
+#: state (get_state) is not the transition's target.
 RESEND_S = 2.0
 
 
@@ -143,11 +145,15 @@ class BringUp:
             response = future.result()
             if kind == "change":
                 if response is None or not response.success:
-                    raise BringUpError(self._refusal(name, transition, self.errors().get(name, "")))
+                    # a refusal, or a resent transition the first request already made (the
+                    # node was only slow to answer): the node's state tells which
+                    self._futures[name] = ["verify", self.clients.state(name), now]
+                    continue
                 del self._futures[name]
             elif response is not None and response.current_state.label == TARGET_STATES[transition]:
                 del self._futures[name]
-            elif response is not None and response.current_state.label in ("unconfigured", "inactive"):
+            elif kind == "state" and response is not None and response.current_state.label in (
+                    "unconfigured", "inactive"):
                 self._futures[name] = ["change", self.clients.request(name, transition), now]
             else:
                 raise BringUpError(self._refusal(name, transition, self.errors().get(name, "")))
