@@ -71,6 +71,7 @@ import argparse
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -361,7 +362,8 @@ def _rates(rates: list[float]) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--relay-steps", type=int, default=6000, help="timed relay round trips")
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each kind; the best counts")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="runs of each kind (>= 5 for the median target); the best is printed too")
     parser.add_argument("--domain-id", type=int, default=DOMAIN_ID,
                         help=f"ROS_DOMAIN_ID of the relay runs; the lockstep runs use the next two "
                         f"(default {DOMAIN_ID})")
@@ -400,11 +402,15 @@ def main() -> int:
           f"({100.0 * observed / relay:.1f} % of the relay, "
           f"{100.0 * observed / extras:.1f} % of relay + extras)")
     ratios = [100.0 * a / r for a, r in zip(runs["alone"], runs["relay"], strict=True) if r > 0.0]
-    print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %")
+    median_ratio = statistics.median(ratios) if ratios else 0.0
+    print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %; "
+          f"median {median_ratio:.1f} % (issue 12 target: >= 90 %)")
     print(f"  bound: {BOUND}")
     checks = {"every lockstep run complete and at the offline final state":
               min(runs["alone"] + runs["observed"]) > 0.0,
               "lockstep alone >= 70 % of the relay": alone >= 0.70 * relay,
+              f"median per-repeat ratio >= 90 % ({len(ratios)} repeats, >= 5)":
+                  median_ratio >= 90.0 and len(ratios) >= 5,
               "lockstep alone >= 500 steps/s": alone >= 500.0,
               "edt launch >= 500 steps/s": observed >= 500.0}
     for name, passed in checks.items():
