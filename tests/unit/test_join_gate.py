@@ -5,7 +5,8 @@ from __future__ import annotations
 import time
 from types import SimpleNamespace
 
-from edt_tether.nodes.common import LOOP_WRITER_DEPTH, JoinGate
+from edt_tether.contract import LOOP_WRITER_DEPTH
+from edt_tether.protocol.join import JoinGate
 
 
 class _Msg(SimpleNamespace):

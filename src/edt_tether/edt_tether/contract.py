@@ -53,6 +53,12 @@ NODE_NAMES = (PLANT_NODE, CONTROLLER_NODE, ACTUATOR_NODE)
 TOPIC_PUBLISHERS = {TETHER_STATE_TOPIC: PLANT_NODE, RESISTANCE_COMMAND_TOPIC: CONTROLLER_NODE,
                     ACTUATOR_STATE_TOPIC: ACTUATOR_NODE}
 
+#: History depths of the three loop topics (nodes/common.py says why): writers, the loop's
+#: readers, observers (the launcher, recorders).
+LOOP_WRITER_DEPTH = 1000
+LOOP_READER_DEPTH = 10
+OBSERVER_DEPTH = 100_000
+
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
 #: A node that stopped on an unexpected error.

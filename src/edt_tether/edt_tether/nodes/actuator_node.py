@@ -56,6 +56,7 @@ from edt_tether.nodes.common import (
     RESISTANCE_COMMAND_TOPIC,
     ManagedNode,
     StepSequence,
+    Verdict,
     bad_fields,
     run_node,
     stamp_matches,
@@ -209,10 +210,10 @@ class ActuatorNode(ManagedNode):
             return
         previous = self._steps.last
         verdict = self._steps.check(msg.step)
-        if verdict in ("stale", "jump"):
+        if not verdict.accepted:
             self._refuse(f"{verdict}_commands", f"step {msg.step} after {previous}")
             return
-        steps = 1 if previous is None or verdict == "resync" else msg.step - self._updated_step
+        steps = 1 if previous is None or verdict is Verdict.RESYNC else msg.step - self._updated_step
         out = self._pot.update(msg.res_u_ohm, steps * self._period)
         self._publish(msg.step, msg.header, msg.res_u_ohm, out, self._fault)
         self._fault = ActuatorState.FAULT_NONE

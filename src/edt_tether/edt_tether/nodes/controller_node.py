@@ -72,6 +72,8 @@ from rclpy.task import Future
 from edt_tether.contract import CONTROLLER_NODE, MANEUVER_ACTION
 from edt_tether.control.base import Controller
 from edt_tether.control.scheduled import use_planned_schedule
+from edt_tether.loop import controller_failure, diverged_sentence, divergence_limit_m
+from edt_tether.model import kernels
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.equilibria import Equilibrium
 from edt_tether.model.errors import ParameterError, TetherModelError
@@ -352,7 +354,7 @@ class ControllerNode(ManagedNode):
             self.reject("rejected_states", reason)
             return
         verdict = self._steps.check(msg.step)
-        if verdict in ("stale", "jump"):
+        if not verdict.accepted:
             self.reject(f"{verdict}_states", f"step {msg.step} after {self._steps.last}")
             return
         time_s = msg.step * self._law.scenario.control_period_s
@@ -368,12 +370,12 @@ class ControllerNode(ManagedNode):
                 self._actuator_follows(f"at t = {time_s:g} s")
         state = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
         target = self._law.target
-        distance = math.hypot(msg.x_m - target.x_m, msg.y_m - target.y_m)
+        # simulate()'s rule and sentence (edt_tether.loop), the same functions, not a copy
         if self._divergence_m is None:
-            self._divergence_m = self._law.scenario.divergence_error_m + distance
-        if distance > self._divergence_m:
-            self._fail(f"diverged: A is more than {self._divergence_m:.0f} m from the "
-                       f"target equilibrium at t = {time_s:g} s")
+            self._divergence_m = divergence_limit_m(state, target.x_m, target.y_m,
+                                                    self._law.scenario.divergence_error_m)
+        if kernels.diverged(target.x_m, target.y_m, msg.x_m, msg.y_m, self._divergence_m):
+            self._fail(diverged_sentence(self._divergence_m, time_s))
             return
         if msg.status != TetherState.STATUS_OK and self._hold_on_invalid:
             self._hold(time_s, msg)
@@ -383,7 +385,7 @@ class ControllerNode(ManagedNode):
         try:
             out = self._law.controller.command(time_s, state)
         except TetherModelError as error:
-            self._fail(f"controller at t = {time_s:g} s: {error}")
+            self._fail(controller_failure(time_s, error))
             return
         if not math.isfinite(out.res_u_ohm):
             self._fail(f"controller at t = {time_s:g} s: the law returned Res_u = {out.res_u_ohm!r}")

@@ -50,6 +50,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker
 
 from edt_tether.contract import PLANT_NODE, SUBSATELLITE_POSITION_TOPIC, TETHER_MARKER_TOPIC
+from edt_tether.loop import plant_failure
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.errors import ParameterError, TetherModelError
 from edt_tether.model.plant import TetherPlant
@@ -363,7 +364,7 @@ class PlantNode(ManagedNode):
         try:
             self._plant.advance(self._applied_ohm + self._res_i, self._period)
         except TetherModelError as error:
-            self._fail(f"plant at t = {time_s:g} s: {type(error).__name__}: {error}")
+            self._fail(plant_failure(time_s, error))
             return
         self._step += 1
         self._publish_state()

@@ -1,5 +1,19 @@
 """`edt launch`: the three nodes as separate processes, one scenario, one summary.
 
+By concern (this module keeps the run's sequence, its supervision and the CLI, and re-exports
+the names of the others):
+
+- :mod:`~edt_tether.tools.scenario_files`: scenario files and their ``launch:`` mapping;
+- :mod:`~edt_tether.tools.node_params`: scenario -> node parameters, checked with the nodes'
+  specs before anything starts, written as ROS parameter files;
+- :mod:`~edt_tether.tools.processes`: command lines, environment (discovery profile), start,
+  respawn, stop;
+- :mod:`~edt_tether.tools.lifecycle`: the lifecycle manager (configure, wait for readers,
+  activate);
+- :mod:`~edt_tether.tools.observer`: the observer node, the recorder, the result rebuilt from
+  the samples;
+- :mod:`edt_tether.plan`: the run plan handed to the nodes.
+
 Sequence of :func:`run_launch`:
 
 1. the scenario (a YAML file of :meth:`Scenario.from_dict` keys; default the paper's Fig. 8
@@ -40,61 +54,79 @@ unwritable ``--record`` file), 3 a node exited early (the message names it and i
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import math
 import os
 import signal
-import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from edt_tether.contract import (
-    ACTUATOR_STATE_TOPIC,
-    CLOCK_TOPIC,
-    DIAGNOSTICS_TOPIC,
     EXIT_INTERRUPTED,
     EXIT_NODE_DIED,
     EXIT_OK,
     EXIT_RUN_FAILED,
     EXIT_TIMEOUT,
     EXIT_USAGE,
-    LAUNCHER_NODE,
     NODE_NAMES,
-    RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
-    VIEWER_TOPICS,
-    clock_topic,
     normalize_namespace,
-    resolve,
-    status_name,
 )
-from edt_tether.control.base import ControlMode, ControlOutput
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario, ScenarioSetup, build
 from edt_tether.simulation import SimulationResult
 from edt_tether.tools.faults import (
     POLICIES,
     RESPAWNABLE,
-    InjectFault,
     LaunchPlan,
     parse_kill,
-    plan_from_dict,
 )
 from edt_tether.tools.lifecycle import BringUp, BringUpError, LifecycleClients
 
-MODES = ("lockstep", "realtime")
-#: ``--ros-args`` of a node the launcher manages: it waits for the lifecycle transitions.
-MANAGED_ARGS = ("-p", "autostart:=false")
-AUTOSTART_ARG = "autostart:=true"
-DEFAULT_REAL_TIME_FACTOR = 1000.0
+# The launcher by concern (issue 12); their names stay importable from here.
+from edt_tether.tools.node_params import (  # noqa: F401
+    COMMON_PARAMETERS,
+    DEFAULT_REAL_TIME_FACTOR,
+    MODES,
+    check_faults,
+    check_node_values,
+    node_parameters,
+    write_params_files,
+)
+from edt_tether.tools.observer import (  # noqa: F401
+    _empty_summary,
+    _fill_result,
+    _Observer,
+    _start_recorder,
+    _status_line,
+    recorded_topics,
+)
+from edt_tether.tools.processes import (  # noqa: F401
+    AUTOSTART_ARG,
+    DISCOVERY_PROFILE,
+    DISCOVERY_PROFILE_VARIABLE,
+    MANAGED_ARGS,
+    NodeProcess,
+    _status_text,
+    _tail,
+    discovery_profile,
+    node_command,
+    respawn,
+    ros_environment,
+    start_injector,
+    start_node,
+    start_nodes,
+    start_process,
+    stop_nodes,
+    stopped_processes,
+)
+from edt_tether.tools.scenario_files import load_launch_file, load_scenario  # noqa: F401
+
 DEFAULT_TIMEOUT_S = 600.0
 #: Wall time between two redraws of the live status line (s).
 LIVE_STATUS_PERIOD_S = 0.5
@@ -112,14 +144,6 @@ FAILURE_GRACE_S = 0.3
 #: RESPAWN_GRACE_S after a node exit (a respawned node takes a moment to rejoin).
 STALL_S = 3.0
 RESPAWN_GRACE_S = 10.0
-#: Parameters every node takes besides its SPECS.
-COMMON_PARAMETERS = ("use_sim_time", "autostart")
-
-_PR_SET_PDEATHSIG = 1
-try:
-    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
-except (OSError, AttributeError):  # not Linux: children are only stopped by stop_nodes()
-    _PRCTL = None
 
 
 class LaunchError(Exception):
@@ -132,29 +156,6 @@ class LaunchError(Exception):
         super().__init__(message)
         self.exit_code = exit_code
         self.outcome: LaunchOutcome | None = None
-
-
-@dataclass
-class NodeProcess:
-    """A node started by :func:`start_nodes`."""
-
-    name: str
-    popen: subprocess.Popen
-    log_path: Path
-    command: list[str] = field(default_factory=list)
-    respawns: int = 0
-
-    @property
-    def returncode(self) -> int | None:
-        return self.popen.poll()
-
-    def log_tail(self, lines: int = 5) -> str:
-        """The last ``lines`` lines of the node's output (for error messages)."""
-        try:
-            text = self.log_path.read_text(encoding="utf-8", errors="replace")
-        except OSError:
-            return ""
-        return "\n".join(text.strip().splitlines()[-lines:])
 
 
 @dataclass
@@ -174,425 +175,6 @@ class LaunchOutcome:
     @property
     def exit_code(self) -> int:
         return EXIT_OK if self.summary["ok"] else EXIT_RUN_FAILED
-
-
-def load_scenario(path: str | os.PathLike | None) -> Scenario:
-    """The scenario in a YAML file of :meth:`Scenario.from_dict` keys (None: the default).
-
-    A ``launch:`` mapping (:mod:`edt_tether.tools.faults`) is not part of the scenario and is
-    ignored here; :func:`load_launch_file` reads both.
-
-    Raises
-    ------
-    ParameterError
-        Naming the file and the key, if the file is unreadable or a value is invalid.
-    """
-    return load_launch_file(path)[0]
-
-
-def load_launch_file(path: str | os.PathLike | None) -> tuple[Scenario, LaunchPlan]:
-    """The scenario and the ``launch:`` plan of a scenario file (None: both defaults)."""
-    if path is None:
-        return Scenario(), LaunchPlan()
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as error:
-        raise ParameterError(f"scenario file {path}: {error}") from None
-    if document is None:
-        document = {}
-    if not isinstance(document, dict):
-        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
-    launch = document.pop("launch", None)
-    try:
-        return Scenario.from_dict(document), plan_from_dict(launch)
-    except (ParameterError, TypeError, ValueError) as error:
-        raise ParameterError(f"scenario file {path}: {error}") from None
-
-
-def node_parameters(scenario: Scenario, mode: str = "lockstep",
-                    real_time_factor: float = DEFAULT_REAL_TIME_FACTOR) -> dict[str, dict[str, Any]]:
-    """Parameter values (dotted names) of each node for ``scenario``.
-
-    Every node parameter that is a scenario field gets the scenario's value; the plant also
-    gets ``mode`` and ``real_time_factor``.
-    """
-    from edt_tether.nodes import actuator_node, controller_node, plant_node
-    from edt_tether.nodes.params import node_values_from_scenario
-
-    if mode not in MODES:
-        raise ParameterError(f"mode = {mode!r} must be one of {', '.join(MODES)}")
-    values = scenario.to_dict()
-    parameters = {module.NODE_NAME: node_values_from_scenario(values, module.SPECS)
-                  for module in (plant_node, controller_node, actuator_node)}
-    parameters["plant_node"].update(mode=mode, real_time_factor=float(real_time_factor))
-    return parameters
-
-
-def check_node_values(parameters: Mapping[str, Mapping[str, Any]], where: str = "launch.parameters") -> None:
-    """Refuse, before anything starts, a value a node would refuse (one definition: the node's
-    specs, i.e. settings.py), an unknown parameter or an impossible combination.
-
-    Raises
-    ------
-    ParameterError
-        ``launch.parameters.<node>.<name> = ...: must be ...`` (one line, naming the key).
-    """
-    from edt_tether.nodes import actuator_node, controller_node, plant_node
-    from edt_tether.nodes.params import scenario_from_values
-
-    for module in (plant_node, controller_node, actuator_node):
-        values = parameters.get(module.NODE_NAME, {})
-        specs = {spec.name: spec for spec in module.SPECS}
-        for name, value in values.items():
-            key = f"{where}.{module.NODE_NAME}.{name}"
-            if name in COMMON_PARAMETERS:
-                continue
-            spec = specs.get(name)
-            if spec is None:
-                raise ParameterError(f"{key}: {module.NODE_NAME} has no parameter {name!r}")
-            reason = spec.check(value)
-            if reason is not None:
-                raise ParameterError(f"{where}.{module.NODE_NAME}: {reason}")
-        try:
-            scenario_from_values({n: v for n, v in values.items() if n in specs}, module.SCENARIO_FIELDS)
-        except (ParameterError, TypeError, ValueError) as error:
-            raise ParameterError(f"{where}.{module.NODE_NAME}: {error}") from None
-
-
-def check_faults(plan: LaunchPlan, scenario: Scenario) -> None:
-    """Refuse a scheduled kill that can never fire (after the run's end)."""
-    for fault in plan.kills:
-        if fault.at_s > scenario.duration_s:
-            raise ParameterError(f"kill {fault.node}: at_s = {fault.at_s:g} s is after the run's end "
-                                 f"(duration_s = {scenario.duration_s:g} s): it would never fire")
-
-
-def stopped_processes(processes: Sequence[NodeProcess]) -> list[NodeProcess]:
-    """The processes in state T (stopped, e.g. by SIGSTOP), from /proc (Linux; else none)."""
-    stopped = []
-    for process in processes:
-        try:
-            with open(f"/proc/{process.popen.pid}/stat", "rb") as handle:
-                state = handle.read().rsplit(b")", 1)[1].split()[0]
-        except (OSError, IndexError):
-            continue
-        if state in (b"T", b"t"):
-            stopped.append(process)
-    return stopped
-
-
-def write_params_files(parameters: Mapping[str, Mapping[str, Any]], directory: str | os.PathLike,
-                       namespace: str = "/") -> dict[str, Path]:
-    """One ``<node>.params.yaml`` per node (standard ``node: ros__parameters:`` layout), keyed by
-    the node's fully qualified name in ``namespace`` (``/tether_b/plant_node``)."""
-    from edt_tether.nodes.params import nest
-
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    paths = {}
-    for node_name, values in parameters.items():
-        path = directory / f"{node_name}.params.yaml"
-        key = resolve(node_name, namespace)
-        path.write_text(yaml.safe_dump({key: {"ros__parameters": nest(values)}}, sort_keys=False),
-                        encoding="utf-8")
-        paths[node_name] = path
-    return paths
-
-
-#: Fast DDS participant profile of the launcher's processes: 20 initial announcements 0.1 s
-#: apart (Fast DDS: 5) and one a second after that (Fast DDS: every 3 s). Measured: with the
-#: defaults a node whose first announcements the others missed was found only at the next
-#: periodic one, and the three lifecycle services were all discoverable 3.5-4.3 s after the
-#: processes started (startup_s 4.6-4.8 s); with this profile 1.1-1.5 s (startup_s 1.8-2.1 s).
-DISCOVERY_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
-DISCOVERY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="edt_launch_discovery" is_default_profile="true">
-    <rtps>
-      <builtin>
-        <discovery_config>
-          <initialAnnouncements>
-            <count>20</count>
-            <period><nanosec>100000000</nanosec></period>
-          </initialAnnouncements>
-          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
-        </discovery_config>
-      </builtin>
-    </rtps>
-  </participant>
-</profiles>
-"""
-
-
-def discovery_profile(directory: str | os.PathLike) -> Path:
-    """:data:`DISCOVERY_PROFILE` written to ``directory``; its path."""
-    path = Path(directory) / "fastdds_discovery.xml"
-    path.write_text(DISCOVERY_PROFILE, encoding="utf-8")
-    return path
-
-
-def ros_environment(domain_id: int | None = None, log_dir: str | os.PathLike | None = None,
-                    base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """The environment of the nodes: ``base`` (default ``os.environ``) with the run's settings.
-
-    ``ROS_DOMAIN_ID`` is ``domain_id`` if given, else the environment's own; discovery stays on
-    localhost unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is already set; ``ROS_LOG_DIR`` is
-    ``log_dir`` if given, and then, unless the environment names a Fast DDS profile of its own,
-    the nodes get :data:`DISCOVERY_PROFILE` (written there).
-    """
-    env = dict(os.environ if base is None else base)
-    if domain_id is not None:
-        env["ROS_DOMAIN_ID"] = str(domain_id)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    if log_dir is not None:
-        env["ROS_LOG_DIR"] = str(log_dir)
-        if not env.get(DISCOVERY_PROFILE_VARIABLE):
-            env[DISCOVERY_PROFILE_VARIABLE] = str(discovery_profile(log_dir))
-    return env
-
-
-def node_command(node_name: str, params_file: str | os.PathLike | None = None,
-                 extra_args: Sequence[str] = (), namespace: str = "/") -> list[str]:
-    """The command line of a node: the venv's console script, else ``python -m``; in
-    ``namespace`` (``-r __ns:=``) unless that is the root."""
-    script = Path(sys.executable).parent / node_name
-    command = [str(script)] if script.exists() else [sys.executable, "-m", f"edt_tether.nodes.{node_name}"]
-    namespace = normalize_namespace(namespace)
-    # the run's own sim time: /clock of a namespaced run is /<ns>/clock (contract.clock_topic)
-    ros_args = (["-r", f"__ns:={namespace}", "-r", f"{CLOCK_TOPIC}:={clock_topic(namespace)}"]
-                if namespace != "/" else [])
-    ros_args += ["--params-file", str(params_file)] if params_file is not None else []
-    ros_args += list(extra_args)
-    return command + (["--ros-args", *ros_args] if ros_args else [])
-
-
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies, even by SIGKILL (Linux)."""
-    if _PRCTL is not None:
-        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-def start_node(node_name: str, params_file: str | os.PathLike | None, env: Mapping[str, str],
-               log_dir: str | os.PathLike, extra_args: Sequence[str] = (), namespace: str = "/"
-               ) -> NodeProcess:
-    """Start one node; its stdout and stderr go to ``<log_dir>/<node>.log``."""
-    return start_process(node_name, node_command(node_name, params_file, extra_args, namespace), env, log_dir)
-
-
-def start_process(name: str, command: Sequence[str], env: Mapping[str, str], log_dir: str | os.PathLike,
-                  log_name: str | None = None) -> NodeProcess:
-    """Start ``command`` as ``name``; its stdout and stderr go to ``<log_dir>/<log_name or name>.log``."""
-    log_path = Path(log_dir) / f"{log_name or name}.log"
-    with open(log_path, "wb") as log:
-        popen = subprocess.Popen(list(command), env=dict(env), stdin=subprocess.DEVNULL, stdout=log,
-                                 stderr=subprocess.STDOUT, start_new_session=True,
-                                 preexec_fn=_die_with_parent)
-    return NodeProcess(name, popen, log_path, list(command))
-
-
-def respawn(process: NodeProcess, env: Mapping[str, str], log_dir: str | os.PathLike) -> NodeProcess:
-    """The same command again, but starting by itself (``autostart: true``: it joins the running
-    loop without a manager); the new output goes to ``<name>.respawn<N>.log``."""
-    count = process.respawns + 1
-    command = [AUTOSTART_ARG if arg == MANAGED_ARGS[1] else arg for arg in process.command]
-    new = start_process(process.name, command, env, log_dir, f"{process.name}.respawn{count}")
-    new.respawns = count
-    return new
-
-
-def start_nodes(params_files: Mapping[str, str | os.PathLike], env: Mapping[str, str],
-                log_dir: str | os.PathLike, extra_args: Mapping[str, Sequence[str]] | None = None,
-                namespace: str = "/") -> list[NodeProcess]:
-    """Start every node of ``params_files`` (node name -> parameter file), each with its
-    ``extra_args`` (``--ros-args`` arguments such as remaps)."""
-    processes: list[NodeProcess] = []
-    try:
-        for node_name, path in params_files.items():
-            processes.append(start_node(node_name, path, env, log_dir, (extra_args or {}).get(node_name, ()),
-                                        namespace))
-    except BaseException:
-        stop_nodes(processes)
-        raise
-    return processes
-
-
-def stop_nodes(processes: Sequence[NodeProcess], sigint_timeout_s: float = 5.0,
-               sigterm_timeout_s: float = 3.0) -> dict[str, int | None]:
-    """Stop every process: SIGINT, then SIGTERM, then SIGKILL; returns name -> exit status.
-
-    Each signal goes to the node's own session (it was started with ``start_new_session``), so
-    nothing it started survives either. Safe to call twice.
-    """
-    for sig, timeout_s in ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
-                           (signal.SIGKILL, 5.0)):
-        running = [p for p in processes if p.returncode is None]
-        if not running:
-            break
-        for process in running:
-            try:
-                os.killpg(process.popen.pid, sig)
-                # a stopped node (SIGSTOP) handles the signal only once continued
-                os.killpg(process.popen.pid, signal.SIGCONT)
-            except ProcessLookupError:
-                pass
-        deadline = time.monotonic() + timeout_s
-        for process in running:
-            try:
-                process.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
-    return {p.name: p.returncode for p in processes}
-
-
-class _Observer:
-    """The launcher's node: collects the loop's messages by step, and the nodes' diagnostics."""
-
-    def __init__(self, context: Any, state_topic: str | None = None, namespace: str = "/") -> None:
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-        from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
-        from rclpy.node import Node
-
-        from edt_tether.nodes.common import DIAGNOSTICS_QOS, OBSERVER_QOS
-
-        # In the run's namespace: the loop topics resolve there, /diagnostics stays global and
-        # only this run's nodes' statuses (``tether_b/plant_node``) are taken. No parameter
-        # services or /rosout: fewer entities for the executor to watch.
-        self.node = Node(LAUNCHER_NODE, namespace=normalize_namespace(namespace), context=context,
-                         start_parameter_services=False, enable_rosout=False)
-        self._roles = {status_name(name, namespace): name for name in NODE_NAMES}
-        self.states: dict[int, tuple[float, float, float, float]] = {}
-        #: Res_u the plant integrated over the step before (TetherState.res_u_ohm), by step.
-        self.state_res_u: dict[int, float] = {}
-        self.commands: dict[int, tuple[float, int, float, float]] = {}
-        self.applied: dict[int, float] = {}
-        self.diagnostics: dict[str, dict[str, str]] = {}
-        self.errors: dict[str, str] = {}
-        self.first_state_wall: float | None = None
-        #: Monotonic wall time of the first ResistanceCommand: the first control step.
-        self.first_command_wall: float | None = None
-        self.newest_step = -1
-        self.last_applied_wall = 0.0
-        self.last_receipt_wall = 0.0
-        self._error_level = DiagnosticStatus.ERROR
-        self.subscriptions = [
-            self.node.create_subscription(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state,
-                                          OBSERVER_QOS),
-            self.node.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self._on_command,
-                                          OBSERVER_QOS),
-            self.node.create_subscription(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator,
-                                          OBSERVER_QOS),
-        ]
-        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
-                                      DIAGNOSTICS_QOS)
-
-    def _on_state(self, msg: Any) -> None:
-        self.last_receipt_wall = time.perf_counter()
-        if self.first_state_wall is None:
-            self.first_state_wall = self.last_receipt_wall
-        self.states[msg.step] = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
-        self.state_res_u[msg.step] = msg.res_u_ohm
-        self.newest_step = max(self.newest_step, msg.step)
-
-    def _on_command(self, msg: Any) -> None:
-        self.last_receipt_wall = time.perf_counter()
-        if self.first_command_wall is None:
-            self.first_command_wall = time.monotonic()
-        self.commands[msg.step] = (msg.res_u_ohm, msg.mode, msg.x_ref_m, msg.x_ref_dot_m_s)
-
-    def _on_actuator(self, msg: Any) -> None:
-        self.last_receipt_wall = self.last_applied_wall = time.perf_counter()
-        self.applied[msg.step] = msg.res_u_applied_ohm
-
-    def _on_diagnostics(self, msg: Any) -> None:
-        for status in msg.status:
-            role = self._roles.get(status.name)
-            if role is None:
-                continue
-            self.diagnostics[role] = {kv.key: kv.value for kv in status.values}
-            if status.level == self._error_level and role not in self.errors:
-                self.errors[role] = status.message
-
-    def unmatched_topics(self) -> list[str]:
-        return [sub.topic_name for sub in self.subscriptions if sub.get_publisher_count() == 0]
-
-    def counter(self, node_name: str, key: str, default: int = 0) -> int:
-        try:
-            return int(self.diagnostics[node_name][key])
-        except (KeyError, ValueError):
-            return default
-
-    def value(self, node_name: str, key: str) -> float | None:
-        try:
-            return float(self.diagnostics[node_name][key])
-        except (KeyError, ValueError):
-            return None
-
-    def reported_step(self, node_name: str, key: str) -> int:
-        return self.counter(node_name, key, -1)
-
-    def plant_finished(self) -> bool:
-        return self.diagnostics.get("plant_node", {}).get("phase") == "finished"
-
-
-def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
-                 contiguous: bool, fill_gaps: bool = False) -> tuple[SimulationResult, int, int | None]:
-    """The :class:`SimulationResult` of the received samples, the number of missing steps and
-    the first of them.
-
-    A step is recorded when its state, command and actuator state all arrived. With
-    ``contiguous`` (lockstep) the record stops at the first incomplete step, as simulate()
-    stops at its failure; otherwise (realtime, where a node that falls behind skips steps)
-    every complete step is recorded. The step whose state made a node fail has no command and
-    does not count as missing. With ``fill_gaps`` (a run with faults) a step whose state
-    arrived but whose command or actuator state did not is recorded too, with a NaN command
-    and reference (a gap in the plot); it still counts as missing. In such a run the applied
-    value of every step is the one the plant reports it integrated (the next state's
-    ``res_u_ohm``): after a lost step an actuator state can arrive for a step the plant has
-    already left, and it did not act on that step.
-    """
-    scenario = setup.scenario
-    result = SimulationResult(setup)
-    period = scenario.control_period_s
-    newest = max(observer.states, default=-1)
-    first_missing = None
-    gaps = 0
-    held_ohm = setup.start.res_u_ohm
-    gap_command = ControlOutput(math.nan, ControlMode.HOLD, math.nan, math.nan)
-    for step in range(newest + 1):
-        if fill_gaps:
-            held_ohm = observer.state_res_u.get(step + 1, observer.applied.get(step, held_ohm))
-        if not (step in observer.states and step in observer.commands and step in observer.applied):
-            first_missing = step if first_missing is None else first_missing
-            if fill_gaps and step in observer.states:
-                result.record(step * period, observer.states[step], gap_command, held_ohm)
-                gaps += 1
-                continue
-            if contiguous:
-                break
-            continue
-        res_u, mode, x_ref, x_ref_dot = observer.commands[step]
-        applied_ohm = held_ohm if fill_gaps else observer.applied[step]
-        result.record(step * period, observer.states[step],
-                      ControlOutput(res_u, ControlMode(mode), x_ref, x_ref_dot), applied_ohm)
-    missing = newest + 1 - len(result.time_s) + gaps - (failure is not None)
-    result.failure = failure
-    controller_infeasible = observer.counter("controller_node", "infeasible_commands")
-    actuator_infeasible = observer.counter("actuator_node", "infeasible_commands")
-    # The controller sends max(law, 0) (the actuator refuses negative commands); with a range
-    # starting at 0 the actuator never sees one below its minimum, so the controller counts.
-    min_ohm = 0.0 if scenario.actuator == "ideal" else scenario.potentiometer.min_ohm
-    result.infeasible_command_count = actuator_infeasible + (controller_infeasible if min_ohm == 0.0 else 0)
-    result.reported_authority_lost = observer.counter("controller_node", "authority_lost")
-    switch = [t for t, mode in zip(result.time_s, result.modes, strict=True)
-              if mode == ControlMode.HYBRID_LINEAR]
-    # the controller's own report (the hybrid's switch, the scheduled law's last stage), else
-    # the first HYBRID_LINEAR command
-    reported_switch = observer.value("controller_node", "hybrid_switch_time_s")
-    result.hybrid_switch_time_s = reported_switch if reported_switch is not None else (
-        switch[0] if switch else None)
-    if observer.first_state_wall is not None:
-        result.wall_time_s = max(0.0, observer.last_applied_wall - observer.first_state_wall)
-    return result, max(0, missing), first_missing
 
 
 def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lockstep",
@@ -887,83 +469,6 @@ def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchP
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events,
                    startup_s=startup_s, partial=False)
     return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
-
-
-def _status_line(observer: _Observer, setup: ScenarioSetup) -> str:
-    """``t = ... s  x ...  |Z - Z*| ... m  Res ... ohm`` from the newest samples (fixed width)."""
-    if not observer.states or observer.first_state_wall is None:
-        return "waiting for the first state"
-    step = max(observer.states)
-    x_m, _, y_m, _ = observer.states[step]
-    sim_s = step * setup.scenario.control_period_s
-    wall_s = time.perf_counter() - observer.first_state_wall
-    factor = sim_s / wall_s if wall_s > 0.0 else math.inf
-    error_m = math.hypot(x_m - setup.target.x_m, y_m - setup.target.y_m)
-    applied = observer.applied.get(max(observer.applied)) if observer.applied else math.nan
-    res_total = applied + setup.model.inherent_resistance_ohm
-    return (f"t = {sim_s:9.0f} s  x{factor:8.0f} real time  distance to target {error_m:9.2f} m  "
-            f"Res {res_total:8.2f} ohm ")
-
-
-def recorded_topics(plan: LaunchPlan, namespace: str = "/") -> tuple[str, ...]:
-    """The absolute names ``edt launch --record`` records: the loop topics, the viewer topics,
-    /clock, /diagnostics and the raw side of every injected topic."""
-    raw = tuple(fault.raw_topic for fault in plan.injections)
-    relative = (TETHER_STATE_TOPIC, RESISTANCE_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC, *VIEWER_TOPICS, *raw)
-    return tuple(resolve(name, namespace) for name in relative) + (clock_topic(namespace), DIAGNOSTICS_TOPIC)
-
-
-def _start_recorder(node: Any, path: str | os.PathLike, plan: LaunchPlan, namespace: str = "/") -> Any:
-    """A started :class:`~edt_tether.tools.record.Recorder` of the run's topics on ``node``."""
-    from edt_tether.tools.record import Recorder
-
-    recorder = Recorder(node, path, recorded_topics(plan, namespace))
-    recorder.start()
-    return recorder
-
-
-def start_injector(fault: InjectFault, env: Mapping[str, str], log_dir: str | os.PathLike,
-                   observers: int = 0, namespace: str = "/") -> NodeProcess:
-    """``edt inject`` for ``fault``, in its own namespace under the run's, parameters from
-    ``inject_<topic>.params.yaml`` (``observers``: see :meth:`InjectFault.node_parameters`)."""
-    from edt_tether.nodes.params import nest
-
-    name = "inject_" + fault.topic.removeprefix("edt/").replace("/", "_")
-    path = Path(log_dir) / f"{name}.params.yaml"
-    values = fault.node_parameters(observers)
-    values.update(input_topic=resolve(values["input_topic"], namespace),
-                  output_topic=resolve(values["output_topic"], namespace))
-    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": nest(values)}}, sort_keys=False),
-                    encoding="utf-8")
-    command = [sys.executable, "-m", "edt_tether.tools.inject", "--ros-args", "-r",
-               f"__ns:={resolve(fault.namespace, namespace)}", "-r",
-               f"{CLOCK_TOPIC}:={clock_topic(namespace)}", "--params-file", str(path)]
-    return start_process(f"{name} (edt inject on {fault.topic})", command, env, log_dir, name)
-
-
-def _tail(process: NodeProcess) -> str:
-    tail = process.log_tail(3).replace("\n", " | ")
-    return f": {tail}" if tail else ""
-
-
-def _status_text(code: int) -> str:
-    """``status 2`` or ``signal 9 (SIGKILL)`` for a Popen return code."""
-    if code >= 0:
-        return f"status {code}"
-    try:
-        return f"signal {-code} ({signal.Signals(-code).name})"
-    except ValueError:
-        return f"signal {-code}"
-
-
-def _empty_summary(result: SimulationResult) -> dict[str, Any]:
-    """The summary of a run that failed before its first complete step (summary() needs one)."""
-    return {"ok": False, "converged": False, "failure": result.failure, "final_error_m": None,
-            "y_peak_to_peak_after_maneuver_m": None, "res_total_min_ohm": None,
-            "res_total_max_ohm": None, "res_u_commanded_min_ohm": None,
-            "infeasible_command_count": int(result.infeasible_command_count or 0),
-            "wall_time_s": result.wall_time_s, "controller": result.setup.scenario.controller,
-            "steps": 0}
 
 
 def write_plot(outcome: LaunchOutcome, path: str | os.PathLike) -> Path:

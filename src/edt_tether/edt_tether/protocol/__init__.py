@@ -1,0 +1,5 @@
+"""The ROS-free protocol pieces of the node layer, unit-tested without rclpy.
+
+- :mod:`~edt_tether.protocol.sequencing`: which step indices a node accepts (Enum verdict);
+- :mod:`~edt_tether.protocol.join`: the join gate of a node (re)joining a running loop.
+"""
