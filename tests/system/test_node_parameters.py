@@ -20,6 +20,8 @@ EXIT_CONFIG = 2
     ("plant_node", "quadrant:=5", ("quadrant", "[3, 4]")),
     ("controller_node", "controller:=pid", ("controller", "'linear', 'fl', 'hybrid'")),
     ("controller_node", "to_res_u_ohm:=99999.0", ("to_res_u_ohm", "quadrant 3")),
+    # a string for a number: refused naming the key (it was silently ignored, rcl kept the default)
+    ("controller_node", "to_res_u_ohm:=fifty", ("to_res_u_ohm", "of type float")),
     ("actuator_node", "potentiometer.max_ohm:=0.0", ("potentiometer.max_ohm", "[0.001, 1e+06]")),
 ])
 def test_invalid_value_at_start_up_exits_2_with_one_line(ros, node: str, argument: str,

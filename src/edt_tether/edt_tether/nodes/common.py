@@ -76,7 +76,7 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     TETHER_STATE_TOPIC,
     status_name,
 )
-from edt_tether.nodes.params import ConfigError, default_config_text
+from edt_tether.nodes.params import ConfigError
 from edt_tether.protocol.join import JoinGate  # noqa: F401 - re-exported for the nodes and tests
 from edt_tether.protocol.sequencing import StepSequence, Verdict  # noqa: F401
 
@@ -494,17 +494,31 @@ def make_executor(context: Context | None = None) -> Executor:
     return SingleThreadedExecutor(context=context)
 
 
-def wildcard_defaults_text(node_name: str) -> str:
-    """The package defaults of the executable ``node_name`` as a parameter file for any node
-    name (``/**:``), so that a renamed node still gets them (``use_sim_time`` too)."""
-    text = default_config_text(node_name)
-    key = f"{node_name}:"
-    lines = text.splitlines()
-    for index, line in enumerate(lines):
-        if line.rstrip() == key:
-            lines[index] = '"/**":'
-            return "\n".join(lines) + "\n"
-    raise ConfigError(f"{node_name}: config file lacks '{node_name}: ros__parameters:'")
+def wildcard_defaults_text(node_name: str) -> str | None:
+    """The parameters rclpy declares itself (``use_sim_time``) from the package defaults of the
+    executable ``node_name``, as a parameter file for any node name (``/**:``), so that a
+    renamed node still gets them.
+
+    Only those: the node's own parameters are declared with the package defaults as their
+    default values (:class:`~edt_tether.nodes.params.NodeParameters`). Passing every default as
+    a file hid a wrong type: rcl merges a ``-p to_res_u_ohm:=fifty`` with the file's
+    ``to_res_u_ohm: 50.0`` of the same key and kept the double, so the string was silently
+    ignored instead of refused (measured; the refusal is now one line, exit 2).
+    """
+    from edt_tether.nodes.params import load_defaults
+
+    defaults = load_defaults(node_name)
+    own = {key: defaults[key] for key in ROS_DECLARED if key in defaults}
+    if not own:  # rcl refuses an empty ros__parameters mapping
+        return None
+    lines = ['"/**":', "  ros__parameters:"]
+    lines += [f"    {key}: {'true' if value is True else 'false' if value is False else value}"
+              for key, value in own.items()]
+    return "\n".join(lines) + "\n"
+
+
+#: Parameters rclpy declares itself, whose package defaults reach it only as overrides.
+ROS_DECLARED = ("use_sim_time",)
 
 
 def close_context(context: Context, nodes: Iterable[Node] = (), executor: Executor | None = None) -> None:
@@ -542,11 +556,15 @@ def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | N
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, _frame: stop.append(signum))
     with ExitStack() as stack:
-        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="edt_defaults_"))
-        defaults = Path(directory) / "defaults.yaml"
-        defaults.write_text(wildcard_defaults_text(node_name), encoding="utf-8")
+        text = wildcard_defaults_text(node_name)
+        ros_defaults: list[str] = []
+        if text is not None:
+            directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="edt_defaults_"))
+            defaults = Path(directory) / "defaults.yaml"
+            defaults.write_text(text, encoding="utf-8")
+            ros_defaults = ["--ros-args", "--params-file", str(defaults), "--"]
         try:
-            rclpy.init(args=[argv[0], "--ros-args", "--params-file", str(defaults), "--", *argv[1:]],
+            rclpy.init(args=[argv[0], *ros_defaults, *argv[1:]],
                        signal_handler_options=SignalHandlerOptions.NO)
         except Exception as error:  # noqa: BLE001 - rcl refuses malformed ROS arguments
             text = " ".join(str(error).split())
