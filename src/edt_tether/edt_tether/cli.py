@@ -488,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="the paper's figures and a claim-by-claim report")
     rep.add_argument("--out", required=True, metavar="DIR")
-    rep.add_argument("--quick", action="store_true", help="coarser sweeps (about a minute)")
+    rep.add_argument("--quick", action="store_true", help="coarser sweeps (~10 s here)")
     rep.add_argument("--no-progress", action="store_true")
     rep.add_argument("--threads", type=bounded_integer("threads", 1, 256), default=None, metavar="N",
                      help=f"threads of the compiled kernels (default: the cores, {available_cores()} here)")
