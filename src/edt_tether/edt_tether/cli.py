@@ -491,7 +491,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="coarser sweeps (~10 s here)")
     rep.add_argument("--no-progress", action="store_true")
     rep.add_argument("--threads", type=bounded_integer("threads", 1, 256), default=None, metavar="N",
-                     help=f"threads of the compiled kernels (default: the cores, {available_cores()} here)")
+                     help=f"threads of the compiled kernels, and processes drawing the figures "
+                          f"(default: the cores, {available_cores()} here)")
     rep.set_defaults(handler=_reproduce)
     for name, (_, _, text) in _TOOLS.items():
         # listed for --help only: main() hands these commands to their own parser
