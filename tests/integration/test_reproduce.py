@@ -6,6 +6,7 @@ verdicts are known, plus one claim on a real equilibrium against the paper's num
 
 from __future__ import annotations
 
+import gc
 import io
 import math
 import os
@@ -179,3 +180,18 @@ def test_progress_logs_quarters_on_a_pipe_and_nothing_when_disabled() -> None:
     with Progress(8, "sweep", enabled=False, stream=quiet) as bar:
         bar.advance(8)
     assert quiet.getvalue() == ""
+
+
+def test_reproduce_leaves_the_garbage_collector_as_it_found_it(monkeypatch: pytest.MonkeyPatch,
+                                                               tmp_path) -> None:
+    """The sweeps pause the cyclic GC and freeze their results; a failed run must undo both."""
+    def failing(quick, progress):
+        assert not gc.isenabled()  # paused during the sweeps
+        raise RuntimeError("stage failed")
+
+    monkeypatch.setattr(reproduce_module, "run_all", failing)
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    with pytest.raises(RuntimeError, match="stage failed"):
+        reproduce_module.reproduce(tmp_path, quick=True, progress=False, threads=2)
+    assert gc.isenabled()
+    assert gc.get_freeze_count() == 0

@@ -41,9 +41,9 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True, threads: in
     started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    with batch.kernel_threads(threads), _results_out_of_cyclic_gc():
-        results = run_all(quick, progress)
     try:
+        with batch.kernel_threads(threads), _results_out_of_cyclic_gc():
+            results = run_all(quick, progress)
         claims = build_claims(results)
         paths = draw_figures(results, out, threads)
         write_report(out, results, claims, paths, time.perf_counter() - started)
