@@ -65,7 +65,10 @@ def test_plant_reports_its_rate_with_and_without_the_first_round_trip(ros) -> No
                "the plant's final /diagnostics", ros.processes)
     values = plant["plant_node"]
     wall_s, loop_wall_s = float(values["wall_time_s"]), float(values["closed_loop_wall_time_s"])
-    assert len({m.step for m in loop.actuator_states}) == steps + 1
+    # /diagnostics and the actuator states are separate topics: on a loaded machine the final
+    # status can be taken before the probe has taken the last states (seen: 159 of 201)
+    wait_until(lambda: len({m.step for m in loop.actuator_states}) == steps + 1, 10.0,
+               f"the {steps + 1} actuator states", ros.processes)
     # the first round trip holds both join gates, so the closed loop is at least that much shorter
     assert 0.0 < loop_wall_s <= wall_s - 2 * JOIN_SETTLE_S
     assert float(values["closed_loop_steps_per_s"]) == pytest.approx(steps / loop_wall_s, rel=1e-12)
