@@ -100,6 +100,7 @@ from edt_tether.nodes.params import (
     scenario_from_values,
 )
 from edt_tether.plan import PLAN_KEYS, read_plan
+from edt_tether.protocol.monitors import ActuatorCheck, HoldMonitor
 from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
 from edt_tether.settings import setting
 
@@ -223,6 +224,9 @@ class ControllerNode(ManagedNode):
         self._steps = StepSequence(values["max_step_jump"])
         self._law_min_ohm = math.inf
         self.diagnostics.period_s = values["diagnostics_period_s"]
+        self._holds = HoldMonitor(values["max_hold_time_s"])
+        self._check_actuator = ActuatorCheck(values["actuator_mismatch_ohm"],
+                                             values["actuator_mismatch_time_s"])
         self._read_fault_settings(values)
         # The last command published (before any: hold the start equilibrium) and its step.
         self._last_res_u_ohm = start.res_u_ohm
@@ -230,11 +234,6 @@ class ControllerNode(ManagedNode):
         self._last_x_ref_dot_m_s = 0.0
         self._command_step: int | None = None
         self._x_error_abs_max_m = 0.0
-        self._hold_start_s: float | None = None
-        self._hold_states = 0
-        self._hold_error: str | None = None
-        self._mismatch_since_s: float | None = None
-        self._mismatch_error: str | None = None
         self.diagnostics.set(holding=False, actuator_following=True)
 
         self._command_pub = self.loop_writer = self.managed_publisher(
@@ -301,16 +300,17 @@ class ControllerNode(ManagedNode):
         self._steps.max_jump = values["max_step_jump"]
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self._read_fault_settings(values)
-        if self._mismatch_time_s == 0.0 and self._mismatch_since_s is not None:
+        if not self._check_actuator.on and self._check_actuator.since_s is not None:
             self._actuator_follows("the check was switched off")
         if new_maneuver and self._goal is not None:
             self._end_goal(False, "superseded by a parameter change")
 
     def _read_fault_settings(self, values: dict[str, Any]) -> None:
+        """The monitors' settings (edt_tether.protocol.monitors)."""
         self._hold_on_invalid = values["hold_on_invalid_status"]
-        self._max_hold_s = values["max_hold_time_s"]
-        self._mismatch_ohm = values["actuator_mismatch_ohm"]
-        self._mismatch_time_s = values["actuator_mismatch_time_s"]
+        self._holds.max_hold_s = values["max_hold_time_s"]
+        self._check_actuator.mismatch_ohm = values["actuator_mismatch_ohm"]
+        self._check_actuator.mismatch_time_s = values["actuator_mismatch_time_s"]
 
     def _install(self, time_s: float, x_m: float) -> None:
         """Put the pending law in place at ``time_s``; a new maneuver's reference starts at ``x_m``."""
@@ -363,10 +363,10 @@ class ControllerNode(ManagedNode):
         if self._failure is not None:
             self.diagnostics.count("states_ignored_after_failure")
             return
-        if msg.step - 1 == self._command_step and self._mismatch_time_s > 0.0:
-            if abs(self._last_res_u_ohm - msg.res_u_ohm) > self._mismatch_ohm:
+        if msg.step - 1 == self._command_step and self._check_actuator.on:
+            if self._check_actuator.mismatched(self._last_res_u_ohm, msg.res_u_ohm):
                 self._actuator_mismatch(time_s, msg)
-            elif self._mismatch_since_s is not None:
+            elif self._check_actuator.since_s is not None:
                 self._actuator_follows(f"at t = {time_s:g} s")
         state = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
         target = self._law.target
@@ -380,7 +380,7 @@ class ControllerNode(ManagedNode):
         if msg.status != TetherState.STATUS_OK and self._hold_on_invalid:
             self._hold(time_s, msg)
             return
-        if self._hold_start_s is not None:
+        if self._holds.holding:
             self._end_hold(time_s)
         try:
             out = self._law.controller.command(time_s, state)
@@ -421,64 +421,42 @@ class ControllerNode(ManagedNode):
 
     def _hold(self, time_s: float, msg: TetherState) -> None:
         """State outside the model's validity: the last command again, as MODE_HOLD, and a WARN."""
-        status = _STATUS_NAMES[msg.status]
-        text = (f"holding Res_u = {self._last_res_u_ohm!r} ohm at t = {time_s:g} s: state status "
-                f"{status} ({msg.status_message})")
-        if self._hold_start_s is None:
-            self._hold_start_s = time_s
-            self._hold_states = 0
+        update = self._holds.hold(time_s, self._last_res_u_ohm, _STATUS_NAMES[msg.status],
+                                  msg.status_message)
+        if update.started:
             self.diagnostics.set(holding=True)
-            self.get_logger().warning(text)
-        self._hold_states += 1
+            self.get_logger().warning(update.text)
         self.diagnostics.count("held_states")
-        held_s = time_s - self._hold_start_s
-        if 0.0 < self._max_hold_s < held_s:
-            if self._hold_error is None:
-                self.get_logger().error(f"hold longer than max_hold_time_s = {self._max_hold_s:g} s: {text}")
-            self._hold_error = (f"holding Res_u = {self._last_res_u_ohm!r} ohm for {held_s:g} s (longer than "
-                                f"max_hold_time_s = {self._max_hold_s:g} s, since t = "
-                                f"{self._hold_start_s:g} s): state status {status} ({msg.status_message})")
+        if update.error_started:
+            self.get_logger().error(f"hold longer than max_hold_time_s = {self._holds.max_hold_s:g} s: "
+                                    f"{update.text}")
+        if update.level_changed:
             self._update_level()
-        elif self._hold_error is not None:  # max_hold_time_s was raised (or set to 0) meanwhile
-            self._hold_error = None
-            self._update_level()
-        self.diagnostics.warn(text)  # after the level: WARN unless an ERROR stands
+        self.diagnostics.warn(update.text)  # after the level: WARN unless an ERROR stands
         self._command(time_s, msg, self._last_res_u_ohm, ResistanceCommand.MODE_HOLD, self._last_x_ref_m,
                       self._last_x_ref_dot_m_s)
 
     def _end_hold(self, time_s: float) -> None:
-        held_s = time_s - self._hold_start_s
-        self.get_logger().info(f"state status OK at t = {time_s:g} s: the law runs again after "
-                               f"{self._hold_states} held states ({held_s:g} s of sim time held)")
-        self._hold_start_s = None
-        self._hold_error = None
+        self.get_logger().info(self._holds.end(time_s))
         self.diagnostics.set(holding=False)
         self._update_level()
 
     def _actuator_mismatch(self, time_s: float, msg: TetherState) -> None:
         """The applied Res_u of state ``msg`` is not the command of the previous step."""
         self.diagnostics.count("actuator_mismatch_steps")
-        if self._mismatch_since_s is None:
-            self._mismatch_since_s = (msg.step - 1) * self._law.scenario.control_period_s
-        lasting_s = time_s - self._mismatch_since_s
-        if lasting_s >= self._mismatch_time_s:
-            first = self._mismatch_error is None
-            self._mismatch_error = (f"actuator not following: commanded {self._last_res_u_ohm!r} ohm, "
-                                    f"applied {msg.res_u_ohm!r} ohm for {lasting_s:g} s (since t = "
-                                    f"{self._mismatch_since_s:g} s)")
-            if first:
-                self.get_logger().error(self._mismatch_error)
-                self.diagnostics.set(actuator_following=False)
+        previous_s = (msg.step - 1) * self._law.scenario.control_period_s
+        update = self._check_actuator.mismatch(time_s, previous_s, self._last_res_u_ohm, msg.res_u_ohm)
+        if update.error_started:
+            self.get_logger().error(update.error)
+            self.diagnostics.set(actuator_following=False)
+        if update.error is not None:
             self._update_level()
-        elif self._mismatch_error is not None:  # actuator_mismatch_time_s was raised meanwhile
-            self._mismatch_error = None
+        elif update.error_cleared:
             self.diagnostics.set(actuator_following=True)
             self._update_level()
 
     def _actuator_follows(self, when: str) -> None:
-        self._mismatch_since_s = None
-        if self._mismatch_error is not None:
-            self._mismatch_error = None
+        if self._check_actuator.follows():
             self.get_logger().info(f"actuator following again ({when})")
             self.diagnostics.set(actuator_following=True)
             self._update_level()
@@ -492,7 +470,7 @@ class ControllerNode(ManagedNode):
         if self._failure is not None:
             return
         diagnostics = self.diagnostics
-        errors = [text for text in (self._mismatch_error, self._hold_error) if text is not None]
+        errors = [text for text in (self._check_actuator.error, self._holds.error) if text is not None]
         if not errors:
             diagnostics.clear()
         elif diagnostics.level != DiagnosticStatus.ERROR:
