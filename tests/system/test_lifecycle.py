@@ -43,13 +43,20 @@ def _change(probe, node: str, transition: int) -> bool:
     return probe.call(ChangeState, f"/{node}/change_state", request).success
 
 
-def test_managed_nodes_wait_unconfigured_then_run_when_activated(ros) -> None:
+def _managed_nodes(ros, scenario: Scenario) -> tuple:
+    """The three nodes started with ``autostart: false`` for ``scenario``, and a probe recording
+    the states and /diagnostics: ``(probe, states, diagnostics)``."""
     probe = ros.probe()
     states = probe.record(TETHER_STATE_TOPIC, TetherState)
     diagnostics = probe.watch_diagnostics()
-    params = write_params_files(ros.tmp_path, SHORT)
+    params = write_params_files(ros.tmp_path, scenario)
     for name in launcher.NODE_NAMES:
         ros.processes.start_node(name, params[name], launcher.MANAGED_ARGS)
+    return probe, states, diagnostics
+
+
+def test_managed_nodes_wait_unconfigured_then_run_when_activated(ros) -> None:
+    probe, states, diagnostics = _managed_nodes(ros, SHORT)
     wait_until(lambda: set(launcher.NODE_NAMES) <= set(diagnostics), START_TIMEOUT_S,
                "the nodes' /diagnostics", ros.processes)
     time.sleep(1.0)
@@ -84,12 +91,7 @@ def test_configure_refusal_names_the_parameter_and_stays_unconfigured(ros) -> No
 
 def test_deactivated_plant_pauses_and_resumes_on_the_offline_trajectory(ros) -> None:
     scenario = Scenario(duration_s=20000.0, maneuver_time_s=10000.0)
-    probe = ros.probe()
-    states = probe.record(TETHER_STATE_TOPIC, TetherState)
-    diagnostics = probe.watch_diagnostics()
-    params = write_params_files(ros.tmp_path, scenario)
-    for name in launcher.NODE_NAMES:
-        ros.processes.start_node(name, params[name], launcher.MANAGED_ARGS)
+    probe, states, diagnostics = _managed_nodes(ros, scenario)
     bring_up(probe, diagnostics, ros.processes, observers=STATE_ONLY)
     wait_until(lambda: len(states) >= 50, START_TIMEOUT_S, "50 states", ros.processes)
     assert _change(probe, "plant_node", DEACTIVATE)
