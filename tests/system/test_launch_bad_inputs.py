@@ -39,6 +39,12 @@ BAD = [
     ({}, ["--kill", "actuator_node@99999"], ["kill actuator_node", "after the run's end"]),
     ({}, ["--namespace", "1tether"], ["--namespace", "not a valid ROS namespace"]),
     ({}, ["--real-time-factor", "0"], ["--real-time-factor"]),
+    # output paths are checked before anything starts, as edt simulate's
+    ({}, ["--summary", "/nonexistent-edt-dir/summary.json"],
+     ["argument --summary: cannot write /nonexistent-edt-dir/summary.json: no directory"]),
+    ({}, ["--csv", "."], ["argument --csv: cannot write .: it is a directory"]),
+    ({}, ["--record", "/nonexistent-edt-dir/run.mcap"], ["argument --record: cannot write"]),
+    ({}, ["--plot", "/nonexistent-edt-dir/run.png"], ["argument --plot: cannot write"]),
 ]
 
 

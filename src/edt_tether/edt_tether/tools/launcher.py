@@ -520,19 +520,43 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _write_outputs(args: argparse.Namespace, outcome: LaunchOutcome) -> list[str]:
-    """``--summary``, ``--csv`` and ``--plot`` of ``outcome``; the files written."""
-    written = []
+#: The output flags of edt launch, checked before anything starts (as edt simulate's).
+OUTPUT_FLAGS = ("--record", "--summary", "--csv", "--plot")
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse an output file that cannot be written before any process starts (ParameterError)."""
+    from edt_tether.cli import check_output_path
+
+    for flag in OUTPUT_FLAGS:
+        path = getattr(args, flag.lstrip("-"))
+        if path:
+            check_output_path(path, flag)
+
+
+def _write_outputs(args: argparse.Namespace, outcome: LaunchOutcome) -> tuple[list[str], list[str]]:
+    """``--summary``, ``--csv`` and ``--plot`` of ``outcome``: the files written, and the
+    one-line errors (naming the flag and the file) of those that could not be."""
+    from edt_tether.cli import write_outputs
+
+    writers = []
     if args.summary:
-        Path(args.summary).write_text(json.dumps(outcome.summary, indent=2) + "\n", encoding="utf-8")
-        written.append(args.summary)
+        text = json.dumps(outcome.summary, indent=2) + "\n"
+        writers.append(("--summary", args.summary,
+                        lambda path: Path(path).write_text(text, encoding="utf-8")))
     if args.csv:
-        outcome.result.write_csv(args.csv)
-        written.append(args.csv)
+        writers.append(("--csv", args.csv, outcome.result.write_csv))
     if args.plot and outcome.result.time_s:
-        write_plot(outcome, args.plot)
-        written.append(args.plot)
-    return written
+        writers.append(("--plot", args.plot, lambda path: write_plot(outcome, path)))
+    errors = write_outputs(writers)
+    written = [path for flag, path, _write in writers
+               if not any(message.startswith(f"argument {flag}: ") for message in errors)]
+    return written, errors
+
+
+def _report_write_errors(errors: list[str]) -> None:
+    for message in errors:
+        print(f"edt launch: error: {message}", file=sys.stderr)
 
 
 def _raise_interrupt(_signum: int, _frame: Any) -> None:
@@ -565,6 +589,7 @@ def _main(argv: list[str] | None) -> int:
     except ValueError as error:
         parser.error(f"argument --namespace: {error}")
     try:
+        _check_outputs(args)
         scenario, plan = load_launch_file(args.scenario)
         plan = replace(plan, kills=plan.kills + tuple(parse_kill(text) for text in args.kill),
                        on_node_exit=args.on_node_exit or plan.on_node_exit,
@@ -583,13 +608,14 @@ def _main(argv: list[str] | None) -> int:
     except LaunchError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
         if error.outcome is not None:
-            written = _write_outputs(args, error.outcome)
+            if args.json:
+                print(json.dumps(error.outcome.summary, indent=2))
+            written, errors = _write_outputs(args, error.outcome)
             steps = error.outcome.summary.get("steps", 0)
             print(f"edt launch: partial results ({steps} complete steps, summary marked partial)"
                   + (f" written to {', '.join(written)}" if written else "")
                   + (f"; recording {args.record}" if args.record else ""), file=sys.stderr)
-            if args.json:
-                print(json.dumps(error.outcome.summary, indent=2))
+            _report_write_errors(errors)
         return error.exit_code
     except ParameterError as error:  # a node value or fault refused before anything started
         print(f"edt launch: error: {error}", file=sys.stderr)
@@ -603,17 +629,19 @@ def _main(argv: list[str] | None) -> int:
         for text in outcome.events:
             print(f"edt launch: {text}", file=sys.stderr)
     summary = outcome.summary
-    text = json.dumps(summary, indent=2)
-    _write_outputs(args, outcome)
-    if args.json:
-        print(text)
-    else:
+    if args.json:  # first: a file that cannot be written loses nothing of the summary
+        print(json.dumps(summary, indent=2))
+    _written, errors = _write_outputs(args, outcome)
+    _report_write_errors(errors)
+    if not args.json:
         verdict = "converged" if summary["converged"] else "NOT converged"
         print(f"{summary['controller']} ({outcome.mode}): {verdict}"
               + (f"; failure: {summary['failure']}" if summary["failure"] else ""))
         if summary["steps"]:
             print(f"  final error {summary['final_error_m']:.3f} m; {summary['steps']} steps in "
                   f"{summary['wall_time_s']:.2f} s wall ({outcome.steps_per_s:.0f} steps/s)")
+    if errors and outcome.exit_code == EXIT_OK:
+        return EXIT_RUN_FAILED
     return outcome.exit_code
 
 
