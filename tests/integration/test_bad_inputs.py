@@ -179,3 +179,52 @@ def test_fuzzed_errors_are_one_line_naming_a_key(tmp_path: Path, capsys) -> None
         assert len(lines) == 1 and lines[0].startswith(f"edt simulate: error: scenario file {path}: ")
         assert key.split(".")[0] in lines[0], lines[0]
     assert refused >= 45
+
+
+# --- the same fuzzed files through `edt launch`: it refuses exactly what edt simulate refuses -
+
+
+class _WouldStart(Exception):
+    """Raised by the stand-in of run_launch: the launcher got past every check."""
+
+
+@settings(max_examples=120, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+@given(document=scenario_documents())
+def test_fuzzed_files_edt_launch_refuses_what_simulate_refuses_with_the_same_line(
+        tmp_path_factory, document: dict) -> None:
+    """One definition of every value: for each fuzzed file, `edt launch` either refuses it before
+    any process would start, with simulate's exit 2 and the same message, or starts the run
+    (here: reaches ``run_launch``, which is replaced so that no process starts)."""
+    import contextlib
+    import io
+    import os
+    from unittest import mock
+
+    from edt_tether.tools import launcher
+
+    path = tmp_path_factory.mktemp("fuzz") / "s.json"
+    path.write_text(json.dumps(document), encoding="utf-8")
+    simulate_err, launch_err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(simulate_err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            simulate_code = cli.main(["simulate", "--scenario", str(path), "--json"])
+        except SystemExit as exit_:
+            simulate_code = exit_.code
+    started = False
+    with (mock.patch.object(launcher, "run_launch", side_effect=_WouldStart),
+          mock.patch.dict(os.environ, {launcher.DISCOVERY_PROFILE_VARIABLE: "unused.xml"}),
+          contextlib.redirect_stderr(launch_err), contextlib.redirect_stdout(io.StringIO())):
+        try:
+            launch_code = launcher.main([str(path)])
+        except _WouldStart:
+            started = True
+        except SystemExit as exit_:
+            launch_code = exit_.code
+    assert "Traceback" not in launch_err.getvalue()
+    if simulate_code == 2:
+        assert not started and launch_code == 2, launch_err.getvalue()
+        simulate_line = simulate_err.getvalue().strip().replace("edt simulate: ", "", 1)
+        assert launch_err.getvalue().strip().replace("edt launch: ", "", 1) == simulate_line
+    else:
+        assert started, f"edt simulate ran this file (exit {simulate_code}), edt launch refused it: " \
+                        f"{launch_err.getvalue()}"

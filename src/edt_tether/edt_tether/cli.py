@@ -213,13 +213,9 @@ def load_scenario_file(path: str) -> dict[str, Any]:
     ParameterError
         Naming the file, if it cannot be read, is not UTF-8, not YAML/JSON or not a mapping.
     """
-    from edt_tether.settings import read_document
+    from edt_tether.settings import read_scenario_document
 
-    document = read_document(path, "scenario file")
-    if document is None:
-        return {}
-    if not isinstance(document, dict):
-        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    document = read_scenario_document(path)
     document.pop("launch", None)
     return document
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -221,6 +222,22 @@ def read_document(path: str, what: str) -> Any:
         where = getattr(error, "problem_mark", None)
         line = f" (line {where.line + 1})" if where is not None else ""
         raise ParameterError(f"{what} {path}: not YAML or JSON{line}") from None
+
+
+def read_scenario_document(path: str | os.PathLike) -> dict:
+    """The mapping of a scenario file (``launch:`` included), read by :func:`read_document`.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file: unreadable, not UTF-8, not YAML/JSON, or not a mapping.
+    """
+    document = read_document(str(path), "scenario file")
+    if document is None:
+        return {}
+    if not isinstance(document, dict):
+        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    return document
 
 
 def _tether(key: str, description: str, unit: str, low: float, high: float, low_open: bool = False,

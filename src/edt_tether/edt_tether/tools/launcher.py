@@ -594,9 +594,14 @@ def _main(argv: list[str] | None) -> int:
         plan = replace(plan, kills=plan.kills + tuple(parse_kill(text) for text in args.kill),
                        on_node_exit=args.on_node_exit or plan.on_node_exit,
                        max_respawns=plan.max_respawns if args.max_respawns is None else args.max_respawns)
-        setup = build(scenario)
     except ParameterError as error:
         print(f"edt launch: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        setup = build(scenario)
+    except ParameterError as error:  # named as edt simulate names it: by the file it came from
+        source = f"scenario file {args.scenario}: " if args.scenario else ""
+        print(f"edt launch: error: {source}{error}", file=sys.stderr)
         return EXIT_USAGE
     if not os.environ.get(DISCOVERY_PROFILE_VARIABLE):
         # this process's participant announces itself as often as the nodes' (read at rclpy.init)

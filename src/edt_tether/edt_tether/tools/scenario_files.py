@@ -4,12 +4,10 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
-
-import yaml
 
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario
+from edt_tether.settings import read_scenario_document
 from edt_tether.tools.faults import LaunchPlan, plan_from_dict
 
 
@@ -31,14 +29,7 @@ def load_launch_file(path: str | os.PathLike | None) -> tuple[Scenario, LaunchPl
     """The scenario and the ``launch:`` plan of a scenario file (None: both defaults)."""
     if path is None:
         return Scenario(), LaunchPlan()
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as error:
-        raise ParameterError(f"scenario file {path}: {error}") from None
-    if document is None:
-        document = {}
-    if not isinstance(document, dict):
-        raise ParameterError(f"scenario file {path}: must be a mapping of scenario keys")
+    document = read_scenario_document(path)  # the same reader (YAML 1.2 numbers) as edt simulate's
     launch = document.pop("launch", None)
     try:
         return Scenario.from_dict(document), plan_from_dict(launch)
