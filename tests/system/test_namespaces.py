@@ -75,7 +75,7 @@ def test_two_namespaced_launches_share_a_domain_each_equal_to_offline(ros, monke
     assert not errors, errors
     for namespace, scenario in scenarios.items():
         outcome, offline = outcomes[namespace], simulate(scenario)
-        assert outcome.summary["missing_steps"] == 0, namespace
+        assert outcome.summary["missing_steps"] == 0, (namespace, outcome.notes, outcome.events)
         assert outcome.result.time_s == offline.time_s
         assert np.array_equal(outcome.result.state_array, offline.state_array), namespace
         assert outcome.result.res_u_applied_ohm == offline.res_u_applied_ohm

@@ -46,7 +46,10 @@ def test_controller_killed_at_10000_s_and_respawned_completes_fig8(ros, monkeypa
     assert state_steps == list(range(6001))
     missing = sorted(set(range(6001)) - set(command_steps))
     assert missing, "no step without a command: the kill left no gap"
-    assert 1000 <= missing[0] <= 1100
+    # the kill goes out when the launcher's observer has taken the state of step 1000; the loop
+    # runs ahead of the observer by its backlog, a few steps on a quiet machine and ~200 under
+    # a loaded one (seen: the gap began at step 1200 with the other test worker busy)
+    assert 1000 <= missing[0] <= 1500
     assert missing == list(range(missing[0], missing[-1] + 1)), "the gap is not one stretch"
     assert summary["missing_steps"] == len(missing)
     # each missing step cost the plant one lockstep timeout, except perhaps the first: a command
