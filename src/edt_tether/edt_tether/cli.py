@@ -149,14 +149,14 @@ def check_output_dir(path: str, flag: str) -> None:
         raise ParameterError(f"argument {flag}: cannot write {path}: permission denied")
 
 
-def write_outputs(writers: list[tuple[str, str, Any]]) -> list[str]:
-    """Run every ``(flag, path, write)``; the one-line errors of those that failed."""
-    errors = []
+def write_outputs(writers: list[tuple[str, str, Any]]) -> dict[str, str]:
+    """Run every ``(flag, path, write)``; the one-line error of each that failed, by flag."""
+    errors = {}
     for flag, path, write in writers:
         try:
             write(path)
         except OSError as error:
-            errors.append(f"argument {flag}: could not write {path}: {error.strerror or error}")
+            errors[flag] = f"argument {flag}: could not write {path}: {error.strerror or error}"
     return errors
 
 
@@ -300,7 +300,7 @@ def _simulate(args: argparse.Namespace) -> int:
         print(text)
     else:
         _print_run(summary, setup)
-    for message in errors:
+    for message in errors.values():
         print(f"edt simulate: error: {message}", file=sys.stderr)
     return EXIT_RUN_FAILED if errors or not summary["ok"] else EXIT_OK
 

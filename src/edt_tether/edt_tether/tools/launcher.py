@@ -549,9 +549,7 @@ def _write_outputs(args: argparse.Namespace, outcome: LaunchOutcome) -> tuple[li
     if args.plot and outcome.result.time_s:
         writers.append(("--plot", args.plot, lambda path: write_plot(outcome, path)))
     errors = write_outputs(writers)
-    written = [path for flag, path, _write in writers
-               if not any(message.startswith(f"argument {flag}: ") for message in errors)]
-    return written, errors
+    return [path for flag, path, _write in writers if flag not in errors], list(errors.values())
 
 
 def _report_write_errors(errors: list[str]) -> None:
