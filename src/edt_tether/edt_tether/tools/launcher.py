@@ -99,11 +99,13 @@ from edt_tether.tools.node_params import (  # noqa: F401
     write_params_files,
 )
 from edt_tether.tools.observer import (  # noqa: F401
+    WRITER_REPORTS,
     _empty_summary,
     _fill_result,
     _Observer,
     _start_recorder,
     _status_line,
+    counted_topics,
     recorded_topics,
 )
 from edt_tether.tools.processes import (  # noqa: F401
@@ -133,10 +135,14 @@ LIVE_STATUS_PERIOD_S = 0.5
 #: Longest wait for the three processes to start and match (s): imports and equilibrium
 #: solves take 2-3 s per node alone, several times that on a loaded 2-core machine.
 STARTUP_TIMEOUT_S = 90.0
-#: After the last step (or a failure), how long to wait for the nodes' final /diagnostics (s).
-DIAGNOSTICS_GRACE_S = 2.0
-#: The run's messages are all in once none has arrived for this long after the last step (s).
-QUIET_S = 0.1
+#: After the last step (or a failure), the longest wait for the nodes' final /diagnostics and
+#: every sample they report written (s): a sample dropped in a full shared-memory port is
+#: resent after the writer's next heartbeat (0.1 s with DISCOVERY_PROFILE, 3 s in Fast DDS's
+#: default), and the reader holds the later ones back until then (observer.py).
+DRAIN_TIMEOUT_S = 5.0
+#: A topic read from an injector (no step reports: observer.counted_topics) is taken to be
+#: complete once no message has arrived for this long after the last step (s).
+QUIET_S = 0.3
 #: Messages of a failed run still in flight when the ERROR arrives get this long (s).
 FAILURE_GRACE_S = 0.3
 #: Wall time without any loop message after which a started run counts as stalled (s); in
@@ -413,16 +419,25 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             print(file=sys.stderr)
         say("run complete; draining the last messages and the final diagnostics")
         last_step = final_step if failure is None else max(observer.applied, default=-1)
-        deadline = time.monotonic() + DIAGNOSTICS_GRACE_S
-        # The three topics arrive through three readers: the final ActuatorState may be taken
-        # before the last states or commands, so spin until nothing has come for a while.
-        while (observer.reported_step("controller_node", "last_step") < last_step
-               or observer.reported_step("actuator_node", "step") < last_step
-               or time.perf_counter() - observer.last_receipt_wall < QUIET_S):
+        deadline = time.monotonic() + DRAIN_TIMEOUT_S
+        # Every sample each writer reported writing (observer.py: samples can arrive seconds
+        # late, held behind a resent one); silence counts only on a topic read from an injector.
+        counted = counted_topics(plan)
+        while True:
+            # the nodes' /diagnostics can be held back as the samples are: the final ones first
+            final_reports = all(observer.reported_step(node, key) >= last_step
+                                for node, key in WRITER_REPORTS.values())
+            waiting = observer.unreceived(counted, recorder)
+            quiet = (len(counted) == len(WRITER_REPORTS)
+                     or time.perf_counter() - observer.last_receipt_wall >= QUIET_S)
+            if final_reports and not waiting and quiet:
+                break
             if time.monotonic() > deadline:
-                if observer.reported_step("controller_node", "last_step") < last_step:
-                    notes.append("final /diagnostics of the controller or actuator not received: "
-                                 "infeasible_command_count may be low")
+                if not final_reports:
+                    notes.append("final /diagnostics of the nodes not received: "
+                                 "infeasible_command_count may be low, steps may be missing")
+                if waiting:
+                    notes.append(f"after {DRAIN_TIMEOUT_S:g} s still not received: {'; '.join(waiting)}")
                 break
             executor.spin_once(timeout_sec=0.01)
         supervise()

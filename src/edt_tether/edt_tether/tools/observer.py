@@ -1,11 +1,33 @@
 """The launcher's observer: the loop's messages by step and the nodes' diagnostics, and the
-:class:`~edt_tether.simulation.SimulationResult` rebuilt from them; the recorder it carries."""
+:class:`~edt_tether.simulation.SimulationResult` rebuilt from them; the recorder it carries.
+
+When the observer has every sample (:func:`unreceived`)
+-------------------------------------------------------
+A sample can reach the observer seconds after it was written. When the launcher's process gets
+no CPU for a while (two launches in one process, other tests or jobs on both cores), Fast DDS's
+shared-memory port of its participant fills up (512 messages, ~170 steps of the three loop
+topics) and the rest is dropped there. The reliable protocol resends it once the writer's next
+heartbeat tells the reader what it missed (Fast DDS default: every 3 s;
+:data:`~edt_tether.tools.processes.DISCOVERY_PROFILE` makes it 0.1 s), and until then the
+reader holds every later sample of that writer back (in-order delivery). Measured with the
+launcher's process stopped for 1 s mid-run: each topic stopped at ~170 steps after the stop,
+and the rest arrived 0.5-1.8 s later, after the launcher had already taken 0.1 s of silence
+for the end of the run (missing_steps 4-60 of 301, in 3 of 6 runs).
+
+So the end of a run is not a quiet period but a count: each loop writer's node reports on
+/diagnostics the step of the newest sample it wrote (:data:`WRITER_REPORTS`); once that
+sample has arrived, so has every earlier one that is still in the writer's history (reliable,
+in order). Only a topic the observer reads from an injector (whose diagnostics carry no step)
+still ends on silence.
+"""
 
 from __future__ import annotations
 
 import math
 import os
 import time
+from collections import Counter
+from collections.abc import Collection, Mapping
 from typing import Any
 
 from edt_tether.contract import (
@@ -24,7 +46,44 @@ from edt_tether.contract import (
 from edt_tether.control.base import ControlMode, ControlOutput
 from edt_tether.scenario import ScenarioSetup
 from edt_tether.simulation import SimulationResult
-from edt_tether.tools.faults import LaunchPlan
+from edt_tether.tools.faults import OBSERVED_AT_PUBLISHER, LaunchPlan
+
+#: Each loop topic: the node whose /diagnostics report the step of the newest sample it wrote
+#: there, and the key (the plant's ``step``, the controller's ``last_step``, the actuator's
+#: ``step``: each set where the node publishes).
+WRITER_REPORTS = {TETHER_STATE_TOPIC: ("plant_node", "step"),
+                  RESISTANCE_COMMAND_TOPIC: ("controller_node", "last_step"),
+                  ACTUATOR_STATE_TOPIC: ("actuator_node", "step")}
+#: Message type of each loop topic (for the sentences).
+LOOP_TYPES = {TETHER_STATE_TOPIC: "TetherState", RESISTANCE_COMMAND_TOPIC: "ResistanceCommand",
+              ACTUATOR_STATE_TOPIC: "ActuatorState"}
+
+
+def unreceived(newest: Mapping[str, int], reported: Mapping[str, int], counted: Collection[str] | None = None
+               ) -> list[str]:
+    """What the observer still waits for: one sentence per loop topic of ``counted`` (default
+    all three) whose writer reported writing a newer step than the newest sample received.
+
+    ``newest``: loop topic -> step of the newest sample received (-1: none); ``reported``: loop
+    topic -> the step its writer's node last reported on /diagnostics (-1: no report yet).
+    Reliable readers deliver each writer's samples in order: once the reported sample is in,
+    every earlier one still in the writer's history is too.
+    """
+    waiting = []
+    for topic in WRITER_REPORTS if counted is None else counted:
+        have, wrote = newest.get(topic, -1), reported.get(topic, -1)
+        if have < wrote:
+            node, key = WRITER_REPORTS[topic]
+            received = "none received" if have < 0 else f"newest received: step {have}"
+            waiting.append(f"{LOOP_TYPES[topic]} up to step {wrote} ({node} {key}; {received})")
+    return waiting
+
+
+def counted_topics(plan: LaunchPlan) -> tuple[str, ...]:
+    """The loop topics whose end :func:`unreceived` can tell in a run of ``plan``: all but those
+    the observer reads from an injector (the plant's state it reads at the plant)."""
+    injected = {fault.topic for fault in plan.injections} - {OBSERVED_AT_PUBLISHER}
+    return tuple(topic for topic in WRITER_REPORTS if topic not in injected)
 
 
 class _Observer:
@@ -56,6 +115,8 @@ class _Observer:
         self.newest_step = -1
         self.last_applied_wall = 0.0
         self.last_receipt_wall = 0.0
+        #: Messages received per loop topic (relative name), duplicates included.
+        self.received: Counter[str] = Counter()
         self._error_level = DiagnosticStatus.ERROR
         self.subscriptions = [
             self.node.create_subscription(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state,
@@ -65,6 +126,9 @@ class _Observer:
             self.node.create_subscription(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator,
                                           OBSERVER_QOS),
         ]
+        #: Loop topic (relative name) -> the absolute name the observer reads it on.
+        self.topic_names = dict(zip(WRITER_REPORTS, (sub.topic_name for sub in self.subscriptions),
+                                    strict=True))
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
                                       DIAGNOSTICS_QOS)
 
@@ -75,16 +139,19 @@ class _Observer:
         self.states[msg.step] = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
         self.state_res_u[msg.step] = msg.res_u_ohm
         self.newest_step = max(self.newest_step, msg.step)
+        self.received[TETHER_STATE_TOPIC] += 1
 
     def _on_command(self, msg: Any) -> None:
         self.last_receipt_wall = time.perf_counter()
         if self.first_command_wall is None:
             self.first_command_wall = time.monotonic()
         self.commands[msg.step] = (msg.res_u_ohm, msg.mode, msg.x_ref_m, msg.x_ref_dot_m_s)
+        self.received[RESISTANCE_COMMAND_TOPIC] += 1
 
     def _on_actuator(self, msg: Any) -> None:
         self.last_receipt_wall = self.last_applied_wall = time.perf_counter()
         self.applied[msg.step] = msg.res_u_applied_ohm
+        self.received[ACTUATOR_STATE_TOPIC] += 1
 
     def _on_diagnostics(self, msg: Any) -> None:
         for status in msg.status:
@@ -116,6 +183,23 @@ class _Observer:
     def plant_finished(self) -> bool:
         return self.diagnostics.get("plant_node", {}).get("phase") == "finished"
 
+    def unreceived(self, counted: Collection[str] | None = None, recorder: Any = None) -> list[str]:
+        """:func:`unreceived` of the samples so far and the nodes' reports; with a ``recorder``
+        (:class:`~edt_tether.tools.record.Recorder`) also each loop topic it has fewer messages
+        of than this observer (its readers take the same writers' samples)."""
+        newest = {TETHER_STATE_TOPIC: max(self.states, default=-1),
+                  RESISTANCE_COMMAND_TOPIC: max(self.commands, default=-1),
+                  ACTUATOR_STATE_TOPIC: max(self.applied, default=-1)}
+        reported = {topic: self.reported_step(node, key) for topic, (node, key) in WRITER_REPORTS.items()}
+        waiting = unreceived(newest, reported, counted)
+        if recorder is not None:
+            for topic, name in self.topic_names.items():
+                if name in recorder.counts or name in recorder.topics:
+                    behind = self.received[topic] - recorder.counts[name]
+                    if behind > 0:
+                        waiting.append(f"{behind} {LOOP_TYPES[topic]} message(s) in the recording")
+        return waiting
+
 
 def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
                  contiguous: bool, fill_gaps: bool = False) -> tuple[SimulationResult, int, int | None]:
@@ -136,7 +220,9 @@ def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
     scenario = setup.scenario
     result = SimulationResult(setup)
     period = scenario.control_period_s
-    newest = max(observer.states, default=-1)
+    # the newest step of any topic: states held back behind a lost one are missing too
+    newest = max(max(samples, default=-1)
+                 for samples in (observer.states, observer.commands, observer.applied))
     first_missing = None
     gaps = 0
     held_ohm = setup.start.res_u_ohm

@@ -65,11 +65,23 @@ class NodeProcess:
         return "\n".join(text.strip().splitlines()[-lines:])
 
 
-#: Fast DDS participant profile of the launcher's processes: 20 initial announcements 0.1 s
-#: apart (Fast DDS: 5) and one a second after that (Fast DDS: every 3 s). Measured: with the
-#: defaults a node whose first announcements the others missed was found only at the next
-#: periodic one, and the three lifecycle services were all discoverable 3.5-4.3 s after the
-#: processes started (startup_s 4.6-4.8 s); with this profile 1.1-1.5 s (startup_s 1.8-2.1 s).
+#: Fast DDS profile of the launcher's processes.
+#:
+#: Participant: 20 initial announcements 0.1 s apart (Fast DDS: 5) and one a second after that
+#: (Fast DDS: every 3 s). Measured: with the defaults a node whose first announcements the
+#: others missed was found only at the next periodic one, and the three lifecycle services
+#: were all discoverable 3.5-4.3 s after the processes started (startup_s 4.6-4.8 s); with
+#: this profile 1.1-1.5 s (startup_s 1.8-2.1 s).
+#:
+#: Writers: a heartbeat every 0.1 s while a sample is unacknowledged (Fast DDS: 3 s). A sample
+#: dropped in a reader's full shared-memory port (a reader process without CPU for a moment)
+#: is resent only after the writer's next heartbeat, and the reader holds the writer's later
+#: samples back until then; with 3 s a loaded launcher's observer got the last ~30 steps of a
+#: run 0.5-1.8 s late, and a loop writer (1000 samples of history) can have dropped the sample
+#: from its history before it is asked for it: lost for good. Measured with the launcher's
+#: process stopped for 1 s mid-run: late samples at the end of 3 of 6 runs with the default, 0
+#: of 8 with 0.1 s (gaps refilled within 0.07 s). Heartbeats go out only while samples are
+#: unacknowledged, so an idle writer sends none.
 DISCOVERY_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
@@ -88,6 +100,11 @@ DISCOVERY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
       </builtin>
     </rtps>
   </participant>
+  <data_writer profile_name="edt_launch_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
 """
 
