@@ -37,17 +37,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from edt_tether.contract import (
-    ACTUATOR_NODE,
-    CONTROLLER_NODE,
     NODE_NAMES,
     TETHER_STATE_TOPIC,
     TOPIC_PUBLISHERS,
     relative,
 )
 from edt_tether.model.errors import ParameterError
+from edt_tether.protocol.supervision import POLICIES, RESPAWNABLE  # noqa: F401 - importable here
 
-RESPAWNABLE = (CONTROLLER_NODE, ACTUATOR_NODE)
-POLICIES = ("stop", "respawn")
 KILL_SIGNALS = ("SIGKILL", "SIGTERM", "SIGINT")
 RAW_SUFFIX = "_raw"
 #: The loop topic the launcher's observer reads as its publisher wrote it (``<topic>_raw`` when

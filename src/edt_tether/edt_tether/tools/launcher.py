@@ -1,7 +1,7 @@
 """`edt launch`: the three nodes as separate processes, one scenario, one summary.
 
-By concern (this module keeps the run's sequence, its supervision and the CLI, and re-exports
-the names of the others):
+By concern (this module keeps the run's sequence, acts on the supervision verdicts and has the
+CLI, and re-exports the names of the others):
 
 - :mod:`~edt_tether.tools.scenario_files`: scenario files and their ``launch:`` mapping;
 - :mod:`~edt_tether.tools.node_params`: scenario -> node parameters, checked with the nodes'
@@ -12,7 +12,9 @@ the names of the others):
   activate);
 - :mod:`~edt_tether.tools.observer`: the observer node, the recorder, the result rebuilt from
   the samples;
-- :mod:`edt_tether.plan`: the run plan handed to the nodes.
+- :mod:`edt_tether.plan`: the run plan handed to the nodes;
+- :mod:`edt_tether.protocol.supervision`: the supervision policy (ROS-free): what a node's
+  exit means (respawn or stop, and why), when the loop has stalled, when a kill is due.
 
 Sequence of :func:`run_launch`:
 
@@ -78,14 +80,17 @@ from edt_tether.contract import (
     normalize_namespace,
 )
 from edt_tether.model.errors import ParameterError
+from edt_tether.protocol.supervision import (  # noqa: F401 - STALL_S, RESPAWN_GRACE_S: importable here
+    RESPAWN_GRACE_S,
+    STALL_S,
+    Action,
+    KillSchedule,
+    Supervisor,
+    stall_timeout_s,
+)
 from edt_tether.scenario import Scenario, ScenarioSetup, build
 from edt_tether.simulation import SimulationResult
-from edt_tether.tools.faults import (
-    POLICIES,
-    RESPAWNABLE,
-    LaunchPlan,
-    parse_kill,
-)
+from edt_tether.tools.faults import POLICIES, LaunchPlan, parse_kill
 from edt_tether.tools.lifecycle import BringUp, BringUpError, LifecycleClients
 
 # The launcher by concern (issue 12); their names stay importable from here.
@@ -145,11 +150,8 @@ DRAIN_TIMEOUT_S = 5.0
 QUIET_S = 0.3
 #: Messages of a failed run still in flight when the ERROR arrives get this long (s).
 FAILURE_GRACE_S = 0.3
-#: Wall time without any loop message after which a started run counts as stalled (s); in
-#: realtime at least three wall periods. A stopped node (SIGSTOP) is named. Not checked for
-#: RESPAWN_GRACE_S after a node exit (a respawned node takes a moment to rejoin).
-STALL_S = 3.0
-RESPAWN_GRACE_S = 10.0
+# When a run counts as stalled, what a node's exit means, when a kill is due: the policy is
+# edt_tether.protocol.supervision's (ROS-free); this module acts on its verdicts.
 
 
 class LaunchError(Exception):
@@ -287,8 +289,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     processes: list[NodeProcess] = []
     injectors: list[NodeProcess] = []
     events: list[str] = []
-    kills = sorted(plan.kills, key=lambda fault: fault.at_s)
-    kill_steps = [math.ceil(fault.at_s / scenario.control_period_s - 1e-9) for fault in kills]
+    kills = KillSchedule(plan.kills, scenario.control_period_s)
+    supervisor = Supervisor(plan.on_node_exit, plan.max_respawns)
     killed: dict[str, float] = {}
     recorder = None
     observer = executor = None
@@ -320,17 +322,13 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
 
         def fire_due_kills() -> None:
             """Kills whose sim time the newest state has reached (checked after every callback)."""
-            while kills and observer.newest_step >= kill_steps[0]:
-                fault = kills.pop(0)
-                kill_steps.pop(0)
+            for fault in kills.due(observer.newest_step):
                 for process in processes:
                     if process.name == fault.node and process.returncode is None:
                         os.killpg(process.popen.pid, fault.signum)
                         killed[fault.node] = fault.at_s
                         event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
                               f"as scheduled for t = {fault.at_s:g} s")
-
-        last_exit = [-math.inf]
 
         def sim_now_s() -> float:
             return max(observer.newest_step, 0) * scenario.control_period_s
@@ -348,27 +346,23 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 why = (f" (killed as scheduled for t = {killed.pop(process.name):g} s)"
                        if process.name in killed else "")
                 text = f"{process.name} exited with {_status_text(code)}{why}"
-                last_exit[0] = time.monotonic()
-                if (plan.on_node_exit == "respawn" and process.name in RESPAWNABLE
-                        and process.respawns < plan.max_respawns):
+                verdict = supervisor.node_exited(process.name, process.respawns, time.monotonic())
+                if verdict.action is Action.RESPAWN:
                     processes[index] = respawn(process, env, log_dir)
-                    event(f"{text}; respawned ({processes[index].respawns} of {plan.max_respawns}, "
+                    event(f"{text}; respawned ({verdict.respawn_number} of {plan.max_respawns}, "
                           f"pid {processes[index].popen.pid})")
                     continue
                 event(text)
-                policy = ("respawn limit reached" if plan.on_node_exit == "respawn"
-                          and process.name in RESPAWNABLE else f"on_node_exit: {plan.on_node_exit}"
-                          if process.name in RESPAWNABLE else "the plant is never respawned")
-                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} [{policy}] "
-                                  f"at sim time t = {sim_now_s():g} s{_tail(process)}", EXIT_NODE_DIED)
+                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
+                                  f"[{verdict.policy}] at sim time t = {sim_now_s():g} s{_tail(process)}",
+                                  EXIT_NODE_DIED)
 
-        stall_s = STALL_S if mode == "lockstep" else max(
-            STALL_S, 3.0 * scenario.control_period_s / real_time_factor)
+        stall_s = stall_timeout_s(mode, scenario.control_period_s, real_time_factor)
 
         def check_stall(now: float) -> None:
             """No loop message for stall_s of wall time in a started run: name a stopped node."""
             if (not observer.states or time.perf_counter() - observer.last_receipt_wall < stall_s
-                    or now - last_exit[0] < RESPAWN_GRACE_S):
+                    or not supervisor.watching_stall(now)):
                 return
             stopped = stopped_processes(processes + injectors)
             who = (", ".join(f"{p.name} (pid {p.popen.pid}) is stopped" for p in stopped) if stopped
