@@ -78,7 +78,7 @@ import tempfile
 import time
 from pathlib import Path
 
-#: ROS_DOMAIN_ID of the relay runs; the two lockstep kinds use the next two (system tests: 50-65).
+#: ROS_DOMAIN_ID of the relay runs; the two lockstep kinds use the next two (system tests: 71-92).
 DOMAIN_ID = 68
 RELAY_ROLES = ("plant", "controller", "actuator")
 ALL_ROLES = (*RELAY_ROLES, "observer")

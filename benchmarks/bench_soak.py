@@ -45,7 +45,7 @@ from pathlib import Path
 from edt_tether.scenario import Scenario
 from edt_tether.tools import launcher
 
-#: A ROS_DOMAIN_ID of its own (the system tests use 50-65, bench_dds_lockstep 68-70).
+#: A ROS_DOMAIN_ID of its own (the system tests use 71-92, bench_dds_lockstep 68-70).
 DOMAIN_ID = 101
 RSS_GROWTH_LIMIT = 0.05
 RSS_SLOPE_LIMIT_KB_MIN = 250.0

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 from edt_tether.tools.launcher import DISCOVERY_PROFILE_VARIABLE, discovery_profile
-from system_harness import RosTestBed, next_domain_id, tagged_pids
+from system_harness import DomainLease, RosTestBed, tagged_pids
 
 _test_numbers = itertools.count()
 
@@ -40,20 +40,22 @@ def _session_tag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 
 @pytest.fixture()
-def ros(request: pytest.FixtureRequest, tmp_path: Path, tmp_path_factory: pytest.TempPathFactory,
-        _session_tag: str) -> Iterator[RosTestBed]:
+def ros(request: pytest.FixtureRequest, tmp_path: Path, _session_tag: str) -> Iterator[RosTestBed]:
     """An isolated ROS graph for one test; every process and probe is ended afterwards.
 
-    The domain counter lives beside pytest's per-run temp dirs, so every pytest process of this
-    user (xdist workers, concurrent runs) draws from it.
+    Its domain is leased for the test's whole run (:class:`DomainLease`), from every pytest
+    process of the machine (xdist workers, concurrent runs).
     """
-    counter_path = tmp_path_factory.getbasetemp().parent / "edt_system_test_domain_counter"
+    lease = DomainLease()
     # The trailing "." keeps test 1's tag from being a prefix of test 10's.
-    bed = RosTestBed(next_domain_id(counter_path), tmp_path, f"{_session_tag}{next(_test_numbers)}.")
+    bed = RosTestBed(lease.domain_id, tmp_path, f"{_session_tag}{next(_test_numbers)}.")
     try:
         yield bed
     finally:
-        left = bed.close()
+        try:
+            left = bed.close()
+        finally:
+            lease.release()
         report = getattr(request.node, "rep_call", None)
         if report is not None and report.failed:
             print(bed.processes.output())

@@ -3,8 +3,9 @@
 The fixtures that use it are in conftest.py (``ros``: one isolated graph per test).
 
 Isolation
-- every test gets its own ROS_DOMAIN_ID in [50, 66) from a counter shared (file lock) by every
-  pytest process of this user, so parallel workers and parallel runs do not share a graph;
+- every test holds its own ROS_DOMAIN_ID of [71, 93) for its whole run (:class:`DomainLease`:
+  a lock file per domain, shared by every pytest process of the machine), so parallel workers
+  and parallel runs never share a graph;
 - discovery stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), ROS logs go to the
   test's tmp_path, node output to files there (printed when a test fails).
 
@@ -27,6 +28,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -54,8 +56,12 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-DOMAIN_BASE = 50
-DOMAIN_COUNT = 16
+#: The system tests' domains: [71, 93), clear of the benchmarks' (68-70, 93), docker's (42) and
+#: the 50-65 that earlier versions of this harness drew from without locks.
+DOMAIN_BASE = 71
+DOMAIN_COUNT = 22
+#: One lock file per domain (and the counter), shared by every pytest process of the machine.
+DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / "edt_ros_domains"
 TAG_VARIABLE = "EDT_SYSTEM_TEST_TAG"
 #: Grace period between SIGINT and SIGKILL of a node's process group.
 STOP_GRACE_S = 5.0
@@ -82,17 +88,47 @@ def tagged_pids(tag_prefix: str) -> list[int]:
     return found
 
 
-def next_domain_id(counter_path: Path) -> int:
-    """The next ROS_DOMAIN_ID of the range, from a counter file shared under a lock."""
-    with open(counter_path, "a+", encoding="ascii") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        handle.seek(0)
-        text = handle.read().strip()
-        count = int(text) if text.isdigit() else 0
-        handle.seek(0)
-        handle.truncate()
-        handle.write(str(count + 1))
-    return DOMAIN_BASE + count % DOMAIN_COUNT
+class DomainLease:
+    """A ROS_DOMAIN_ID that no other live test on this machine holds, until :meth:`release`.
+
+    Each domain of the range has a lock file in :data:`DOMAIN_LOCK_DIR`; a test holds an
+    exclusive ``flock`` on its domain's file for its whole run (the kernel releases it if the
+    process dies). The search starts at a machine-wide counter, so consecutive tests get
+    different domains. A counter alone (``count % 16``) gave a domain still in use to a new test
+    once 16 others had started meanwhile (a long test on one xdist worker, short ones on the
+    other), and each xdist run had a counter of its own: two tests in one domain configured
+    each other's nodes ("plant_node refused to configure") and read each other's samples.
+    """
+
+    def __init__(self, timeout_s: float = 600.0) -> None:
+        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        with open(DOMAIN_LOCK_DIR / "counter", "a+", encoding="ascii") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            handle.seek(0)
+            text = handle.read().strip()
+            start = int(text) if text.isdigit() else 0
+            handle.seek(0)
+            handle.truncate()
+            handle.write(str(start + 1))
+        deadline = time.monotonic() + timeout_s
+        while True:
+            for offset in range(DOMAIN_COUNT):
+                domain_id = DOMAIN_BASE + (start + offset) % DOMAIN_COUNT
+                handle = open(DOMAIN_LOCK_DIR / f"domain_{domain_id}.lock", "a")  # noqa: SIM115 - held
+                try:
+                    fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    handle.close()
+                    continue
+                self.domain_id, self._handle = domain_id, handle
+                return
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"no free ROS domain in [{DOMAIN_BASE}, {DOMAIN_BASE + DOMAIN_COUNT}) "
+                                   f"after {timeout_s:g} s (lock files in {DOMAIN_LOCK_DIR})")
+            time.sleep(0.1)
+
+    def release(self) -> None:
+        self._handle.close()
 
 
 @dataclass
