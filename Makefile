@@ -76,16 +76,17 @@ lint: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 
 # pytest's exit code 5 (no test collected) fails the target like any other non-zero code.
-# The ROS-free tests (CPU-bound, deterministic) on two pytest-xdist workers, one test file per
-# worker at a time; TEST_WORKERS=0 runs them in one process. The system tests run in one
-# process after them: two of them side by side on two cores (six nodes, two launchers) made
-# observers miss samples and realtime runs miss their targets (seen in 3 of 5 runs), so they
-# keep the machine to themselves, as a real flight-software rig would.
+# Every test on two pytest-xdist workers, one test file per worker at a time (TEST_WORKERS=0:
+# one process), the ROS system tests too: each leases a ROS domain of its own, and the
+# launcher's observer waits for every sample the nodes report written, so two of them side by
+# side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
+# `serial`: wall-clock deadlines every 10 ms) come after, one at a time.
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
-	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile tests/unit tests/integration
-	$(ROS_ENV) $(VPY) -m pytest -q tests/system
+	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
+		tests/system tests/unit tests/integration
+	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system
 
 # The paper's Fig. 8 maneuver on the three ROS 2 nodes (lockstep): plot and JSON summary in run_output/.
 run: venv

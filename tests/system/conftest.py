@@ -62,6 +62,12 @@ def ros(request: pytest.FixtureRequest, tmp_path: Path, _session_tag: str) -> It
     assert not left, f"processes still alive after SIGKILL: {left}"
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "serial: a realtime control run whose deadlines need the cores to itself (make test "
+        "runs these after the rest, one at a time)")
+
+
 @pytest.hookimpl(wrapper=True, tryfirst=True)
 def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
     """Keep each phase's report on the item, so that ``ros`` can print node output on failure."""

@@ -26,6 +26,7 @@ import sys
 import time
 from collections.abc import Sequence
 
+import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
@@ -259,6 +260,7 @@ def test_out_of_range_set_parameters_is_refused_naming_the_parameter(ros) -> Non
     assert value.double_value == 0.25
 
 
+@pytest.mark.serial  # wall-clock deadlines every 10 ms: run alone (make test)
 def test_realtime_loop_with_10_percent_of_the_commands_dropped_converges(ros) -> None:
     """Issue 5: the injector between controller and actuator drops 10 % of the commands (seed 0:
     the first draw, 0.84, keeps command 0, which the realtime plant's priming waits for)."""

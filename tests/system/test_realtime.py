@@ -20,6 +20,8 @@ from edt_tether.tools.launcher import run_launch
 from rclpy.action import ActionClient
 from system_harness import START_TIMEOUT_S, TAG_VARIABLE, start_loop, wait_until
 
+#: Wall-clock deadlines every 10 ms: run alone (make test), not beside other tests.
+pytestmark = pytest.mark.serial
 REAL_TIME_FACTOR = 1000.0
 PERIOD_S = 10.0
 #: fl, 10 -> 50 ohm in 10,000 s, then 1,000 s: offline |x - x*| = 0.04 m, |y - y*| = 15 m.
