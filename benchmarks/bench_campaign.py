@@ -12,16 +12,29 @@ Printed, all measured in this invocation (the numba cache is warmed first, and r
 1. the wall time of the 10^4 cases on a local cluster of 2 workers (target <= 60 s);
 2. per-core throughput against simulate() on the first cases of both SPECs, run here one
    after the other (target >= 50x);
-3. the throughput of 2 workers against 1 worker on the same 2,000 cases (target >= 1.7x).
+3. the throughput of 2 workers against 1 worker on the same 1,000 cases (target >= 1.7x):
+   ``--repeats`` pairs (default 3) of a 1-worker and a 2-worker campaign, each on a new local
+   cluster, run back to back; the target takes the median of the pairs' ratios (one pair
+   alone moved between 1.50x and 1.78x from run to run: another process on either core
+   during one of the two runs of a pair decides it);
+4. beside 3, no target: the ceiling of this machine, the same cases' kernel in one process
+   against two processes at once, without Dask. Both cores busy run slower than one (shared
+   caches, the host's clock): 3 cannot exceed this ratio, and 4 minus 3 is what Dask and
+   the campaign's client cost.
 
 A machine whose second core is busy with something else misses 1 and 3: run it on a quiet one.
+
+Run: .venv/bin/python benchmarks/bench_campaign.py [--repeats N]
 
 Exit status 1 if a target is missed.
 """
 
 from __future__ import annotations
 
+import argparse
+import multiprocessing
 import shutil
+import statistics
 import sys
 import tempfile
 import time
@@ -34,9 +47,9 @@ from edt_tether.simulation import simulate
 
 CASES_PER_SPEC = 5000
 BASELINE_CASES = 6
-SCALING_CASES = 2000
+SCALING_CASES = 1000
 #: Smaller chunks for the scaling run, so that both workers stay busy to the end.
-SCALING_CHUNK = 100
+SCALING_CHUNK = 50
 TARGET_WALL_S = 60.0
 TARGET_PER_CORE_RATIO = 50.0
 TARGET_SCALING = 1.7
@@ -80,7 +93,41 @@ def run(specs: list[dict], workers: int, root: Path) -> tuple[float, int, float]
     return wall, cases, startup_s
 
 
+def _kernel_process(documents: list[dict], start: multiprocessing.synchronize.Barrier,
+                    elapsed: multiprocessing.queues.Queue) -> None:
+    """Run the chunks of ``documents`` after every process reached ``start``; report the time."""
+    from edt_tether.campaign.engine import run_chunk
+
+    start.wait()
+    started = time.perf_counter()
+    for document in documents:
+        run_chunk(document, 0, document["samples"]["count"])
+    elapsed.put(time.perf_counter() - started)
+
+
+def kernel_throughput(documents: list[dict], processes: int) -> float:
+    """Cases per second of ``processes`` forked processes each running every case of
+    ``documents`` at once (the kernels are compiled in this process before the fork)."""
+    context = multiprocessing.get_context("fork")
+    start, elapsed = context.Barrier(processes + 1), context.Queue()
+    children = [context.Process(target=_kernel_process, args=(documents, start, elapsed))
+                for _ in range(processes)]
+    for child in children:
+        child.start()
+    start.wait()
+    times = [elapsed.get() for _ in children]
+    for child in children:
+        child.join()
+    cases = sum(document["samples"]["count"] for document in documents)
+    return processes * cases / max(times)
+
+
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="pairs of 1- and 2-worker runs (default 3)")
+    repeats = parser.parse_args().repeats
+    if repeats < 1:
+        parser.error(f"argument --repeats: {repeats} must be >= 1")
     started = time.perf_counter()
     compiled_kernels().run_table  # noqa: B018 - compile (or load) before timing
     from edt_tether.batch import prepare
@@ -102,16 +149,23 @@ def main() -> int:
     run_batch([prepare(s) for s in baseline_scenarios] * 20)
     batch_per_case_s = (time.perf_counter() - t0) / (20 * len(baseline_scenarios))
 
+    half = SCALING_CASES // 2
+    scaling_specs = [linear_spec(half, SCALING_CHUNK), fl_spec(half, SCALING_CHUNK)]
+    ceiling = kernel_throughput(scaling_specs, 2) / kernel_throughput(scaling_specs, 1)
     with tempfile.TemporaryDirectory(prefix="bench_campaign_") as tmp:
         root = Path(tmp)
         wall, cases, startup = run([linear_spec(CASES_PER_SPEC), fl_spec(CASES_PER_SPEC)], 2, root)
         per_core = cases / wall / 2.0
-        half = SCALING_CASES // 2
-        scaling_specs = [linear_spec(half, SCALING_CHUNK), fl_spec(half, SCALING_CHUNK)]
-        wall_1, cases_1, _ = run(scaling_specs, 1, root)
-        wall_2, cases_2, _ = run(scaling_specs, 2, root)
+        pairs = []
+        for _ in range(repeats):
+            wall_1, cases_1, _ = run(scaling_specs, 1, root)
+            wall_2, cases_2, _ = run(scaling_specs, 2, root)
+            pairs.append((cases_1 / wall_1, cases_2 / wall_2))
     ratio = per_core * simulate_per_case_s
-    scaling = (cases_2 / wall_2) / (cases_1 / wall_1)
+    ratios = [two / one for one, two in pairs]
+    scaling = statistics.median(ratios)
+    rate_1 = statistics.median(one for one, _ in pairs)
+    rate_2 = statistics.median(two for _, two in pairs)
     print(f"simulate(): {simulate_per_case_s * 1e3:.0f} ms per case (mean of {len(baseline_scenarios)}); "
           f"batch kernel in this process: {batch_per_case_s * 1e3:.2f} ms per case")
     checks = [
@@ -120,13 +174,16 @@ def main() -> int:
         (f"2. per-core throughput {per_core:.1f} cases/s = {ratio:.0f}x simulate() "
          f"({1.0 / simulate_per_case_s:.2f} cases/s)", ratio >= TARGET_PER_CORE_RATIO,
          f">= {TARGET_PER_CORE_RATIO:g}x"),
-        (f"3. 2 workers {cases_2 / wall_2:.0f} cases/s vs 1 worker {cases_1 / wall_1:.0f} cases/s: "
-         f"{scaling:.2f}x", scaling >= TARGET_SCALING, f">= {TARGET_SCALING:g}x"),
+        (f"3. 2 workers {rate_2:.0f} cases/s vs 1 worker {rate_1:.0f} cases/s (medians): median ratio "
+         f"{scaling:.2f}x of {len(pairs)} pairs ({', '.join(f'{r:.2f}' for r in ratios)})",
+         scaling >= TARGET_SCALING, f">= {TARGET_SCALING:g}x"),
     ]
     failed = 0
     for text, ok, target in checks:
         print(f"{'PASS' if ok else 'FAIL'}  {text}  (target {target})")
         failed += not ok
+    print(f"      4. this machine's ceiling for 3, two processes of the kernel at once against one, "
+          f"no Dask: {ceiling:.2f}x")
     return 1 if failed else 0
 
 
