@@ -135,8 +135,10 @@ def test_results_do_not_depend_on_workers_chunks_or_order_and_a_lost_chunk_is_re
     assert first.returncode == 0, first.stderr
     assert _rows(out) == _rows(local_run)
     chunks = sorted((out / "chunks").glob("*.parquet"))
-    assert len(chunks) == 4  # 24 cases in chunks of 7
-    chunks[2].unlink()
+    # 24 cases in chunks of at most 7 on one worker, the tail guided: ceil(remaining / 2)
+    assert [path.stem for path in chunks] == [f"cases-{a:09d}-{b:09d}" for a, b in
+                                              ((0, 7), (7, 14), (14, 19), (19, 22), (22, 23), (23, 24))]
+    chunks[1].unlink()
     again = _campaign(str(spec_path), "--out", str(out), "--workers", "1", "--no-plots", "--json")
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)

@@ -104,16 +104,38 @@ def _covered(chunk_dir: Path) -> list[tuple[int, int]]:
     return sorted(ranges)
 
 
-def pending_ranges(spec: CampaignSpec, covered: Iterable[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Chunks of at most ``chunk_size`` cases over every case no chunk file covers."""
+def pending_ranges(spec: CampaignSpec, covered: Iterable[tuple[int, int]],
+                   workers: int = 1) -> list[tuple[int, int]]:
+    """Chunks of at most ``chunk_size`` cases over every case no chunk file covers, in case
+    order, the last ones smaller (guided self-scheduling).
+
+    A chunk takes ``chunk_size`` cases while more than ``2 * workers`` chunks of that size
+    remain; from there each takes ``ceil(remaining / (2 * workers))``, but not fewer than
+    ``chunk_size // 8`` (at least 1). With equal chunks to the end, one worker may still run
+    its last chunk while the others are idle: up to a chunk's time lost per worker (a
+    linear-law case that diverges early ends early, so chunks are not equal). Which cases form a
+    chunk changes no result (a case depends only on its index), and a rerun resumes from any
+    chunk files.
+    """
     gaps = []
     position = 0
     for start, stop in [*sorted(covered), (spec.cases, spec.cases)]:
         if start > position:
             gaps.append((position, min(start, spec.cases)))
         position = max(position, stop)
-    return [(begin, min(begin + spec.chunk_size, stop)) for start, stop in gaps
-            for begin in range(start, stop, spec.chunk_size)]
+    remaining = sum(stop - start for start, stop in gaps)
+    smallest = max(1, spec.chunk_size // 8)
+    ranges = []
+    for start, stop in gaps:
+        begin = start
+        while begin < stop:
+            size = min(spec.chunk_size, max(smallest, -(-remaining // (2 * max(1, workers)))), stop - begin)
+            if 0 < stop - begin - size < smallest and stop - begin <= spec.chunk_size:
+                size = stop - begin
+            ranges.append((begin, begin + size))
+            begin += size
+            remaining -= size
+    return ranges
 
 
 @dataclass
@@ -297,7 +319,7 @@ def run_campaign(spec: CampaignSpec, out: Path, client: Any, workers: int, sched
     from distributed import as_completed
 
     prepare_directory(spec, out)
-    pending = pending_ranges(spec, _covered(out / "chunks"))
+    pending = pending_ranges(spec, _covered(out / "chunks"), workers)
     total = spec.cases
     done = total - sum(stop - start for start, stop in pending)
     started = time.perf_counter()
