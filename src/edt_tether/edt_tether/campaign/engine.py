@@ -241,9 +241,26 @@ def campaign_summary(table: Any, wall_time_s: float, cases_run: int, workers: in
     }
 
 
-def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
+#: Dask settings of a local cluster (docs/campaign.md, "Cluster overhead"). Dask's defaults
+#: sample each worker's stack every 10 ms (the dashboard's profile), tick every event loop
+#: every 20 ms, and poll the system and each worker's memory several times a second: on this
+#: 2-core machine 2.8 s of CPU beside 8 s of kernels per 1,000 cases, taken from the cores
+#: the kernels run on; with these, 0.9-1.1 s (benchmarks/bench_cluster_overhead.py measures
+#: it). No dashboard is started, so nothing reads the profile; a worker's memory is still
+#: watched, once a second. A cluster given by ``--scheduler`` keeps its own settings.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def open_client(workers: int | None, scheduler: str | None,
+                cluster_config: dict[str, Any] | None = None) -> tuple[Any, int]:
     """A Dask client on ``scheduler`` or on a new local cluster of ``workers`` processes
-    (one thread each: the kernel is single-threaded); returns it and the worker count.
+    (one thread each: the kernel is single-threaded) with the Dask settings ``cluster_config``
+    (default :data:`LOCAL_CLUSTER_CONFIG`); returns it and the worker count.
 
     Raises
     ------
@@ -265,9 +282,12 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
             client.close()
             raise ParameterError(f"argument --scheduler: {scheduler} has no worker after 30 s") from None
         return client, len(client.scheduler_info(n_workers=-1)["workers"])
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
-    return Client(cluster), int(workers)
+    import dask
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG if cluster_config is None else cluster_config):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), int(workers)
 
 
 def warm_worker(gains: bool = True) -> float:
