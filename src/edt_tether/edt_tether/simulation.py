@@ -2,8 +2,9 @@
 
 At every control instant t_k the controller sees the plant state Z_k and commands Res_u; the
 actuator turns the command into the applied Res_u, which is held while the plant integrates
-to t_{k+1} (zero-order hold). The step's rules, events and their sentences are
-:mod:`edt_tether.loop`'s; the ROS lockstep mode and the batch kernel run the same sequence.
+to t_{k+1} (zero-order hold). The step's phases, events and their sentences are
+:mod:`edt_tether.loop`'s (:func:`~edt_tether.loop.run_steps` composes them here); the three
+ROS nodes call the same phases, and the batch kernel runs the same sequence.
 """
 
 from __future__ import annotations
@@ -16,16 +17,8 @@ from typing import Any
 import numpy as np
 
 from edt_tether.control.base import ControlMode
-from edt_tether.loop import (
-    controller_failure,
-    diverged_sentence,
-    divergence_limit_m,
-    plant_failure,
-    summary_from_totals,
-    window_start_s,
-)
+from edt_tether.loop import ControlPhase, PlantPhase, run_steps, summary_from_totals, window_start_s
 from edt_tether.model import kernels
-from edt_tether.model.errors import TetherModelError
 from edt_tether.model.plant import ReferencePlant, TetherPlant
 from edt_tether.scenario import Scenario, ScenarioSetup, build
 
@@ -132,35 +125,15 @@ def simulate(scenario: Scenario | ScenarioSetup, reference_integrator: bool = Fa
     """
     setup = scenario if isinstance(scenario, ScenarioSetup) else build(scenario)
     cfg = setup.scenario
-    res_i = setup.model.inherent_resistance_ohm
     if reference_integrator:
         plant: TetherPlant = ReferencePlant(setup.model, setup.initial_state)
     else:
         plant = TetherPlant(setup.model, setup.initial_state, cfg.substep_s)
     result = SimulationResult(setup)
-    steps = cfg.step_count
     target = setup.target
-    limit_m = divergence_limit_m(setup.initial_state, target.x_m, target.y_m, cfg.divergence_error_m)
+    control = ControlPhase(setup.controller, target.x_m, target.y_m, cfg.divergence_error_m)
+    integration = PlantPhase(plant, setup.model.inherent_resistance_ohm, cfg.control_period_s)
     started = time.perf_counter()
-    for step in range(steps + 1):
-        time_s = step * cfg.control_period_s
-        state = plant.state
-        if kernels.diverged(target.x_m, target.y_m, state[0], state[2], limit_m):
-            result.failure = diverged_sentence(limit_m, time_s)
-            break
-        try:
-            command = setup.controller.command(time_s, state)
-        except TetherModelError as error:
-            result.failure = controller_failure(time_s, error)
-            break
-        applied = setup.actuator.update(command.res_u_ohm, cfg.control_period_s)
-        result.record(time_s, state, command, applied.res_u_applied_ohm)
-        if step == steps:
-            break
-        try:
-            plant.advance(applied.res_u_applied_ohm + res_i, cfg.control_period_s)
-        except TetherModelError as error:
-            result.failure = plant_failure(time_s, error)
-            break
+    result.failure = run_steps(control, setup.actuator, integration, cfg.step_count, result.record)
     result.wall_time_s = time.perf_counter() - started
     return result

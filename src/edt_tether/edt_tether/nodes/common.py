@@ -1,4 +1,7 @@
-"""What the three nodes share: topics, QoS, time stamps, message checks, diagnostics, main loop.
+"""What the three nodes share over rclpy: QoS, stamps, /diagnostics, the managed-node base, main loop.
+
+The ROS-free parts live in :mod:`edt_tether.protocol` (message checks, step sequencing, the
+join gate, the status bookkeeping behind /diagnostics) and are re-exported here for the nodes.
 
 Topics and QoS (chosen per topic; all three loop topics use the same profile)
 
@@ -46,7 +49,6 @@ import signal
 import sys
 import tempfile
 import time
-from collections import Counter
 from collections.abc import Callable, Iterable
 from contextlib import ExitStack
 from pathlib import Path
@@ -77,8 +79,10 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     status_name,
 )
 from edt_tether.nodes.params import ConfigError
+from edt_tether.protocol.checks import STAMP_TOLERANCE_NS, bad_fields, stamp_matches, stamp_ns  # noqa: F401
 from edt_tether.protocol.join import JoinGate  # noqa: F401 - re-exported for the nodes and tests
 from edt_tether.protocol.sequencing import StepSequence, Verdict  # noqa: F401
+from edt_tether.protocol.status import NodeStatus
 
 
 def _loop_qos(depth: int) -> QoSProfile:
@@ -100,123 +104,29 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 
 #: Environment variable choosing the executor (:func:`make_executor`): ``events`` or ``single``.
 EXECUTOR_VARIABLE = "EDT_EXECUTOR"
-#: A stamp may differ from step * period by this much (ns): rounding of other publishers.
-STAMP_TOLERANCE_NS = 1000
-
-
 def to_stamp(time_s: float) -> Time:
     """Sim time (s, >= 0) as a builtin_interfaces/Time, rounded to the nanosecond."""
     total_ns = round(time_s * 1e9)
     return Time(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
 
 
-def stamp_ns(stamp: Time) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def stamp_matches(stamp: Time, time_s: float) -> bool:
-    """Whether a message stamp is the sim time ``time_s`` of its step."""
-    return abs(stamp_ns(stamp) - round(time_s * 1e9)) <= STAMP_TOLERANCE_NS
-
-
-def bad_fields(msg: Any, finite: Iterable[str], non_negative: Iterable[str] = (),
-               limit: float = math.inf) -> str | None:
-    """The first field of ``msg`` that is non-finite, negative (if listed) or beyond ``limit``."""
-    non_negative = set(non_negative)
-    for name in finite:
-        value = getattr(msg, name)
-        if not math.isfinite(value):
-            return f"{name} = {value!r} is not finite"
-        if name in non_negative and value < 0.0:
-            return f"{name} = {value!r} is negative"
-        if abs(value) > limit:
-            return f"{name} = {value!r} is beyond +-{limit:g}"
-    return None
-
-
-class Diagnostics:
-    """Counters and status of a node on /diagnostics.
-
-    Published every ``period_s`` (wall time, default 1 Hz) as a heartbeat, so that a reader
-    that joins late sees the node; a change is published as soon as the node is idle (no
-    callback since the previous check), so a run's final counters go out right after its last
-    step, and otherwise with the next heartbeat: never per step. Errors are published at once;
-    a warning (a refused message) with the next tick, and it holds for :attr:`WARN_HOLD_PERIODS`
-    heartbeats after the last one before the level returns to OK.
-    """
-
-    WARN_HOLD_PERIODS = 5
+class Diagnostics(NodeStatus):
+    """:class:`~edt_tether.protocol.status.NodeStatus` published on /diagnostics as a
+    DiagnosticArray of one DiagnosticStatus named by the node's fully qualified name."""
 
     def __init__(self, node: Node, period_s: float) -> None:
+        super().__init__(period_s)
         self._node = node
         self._name = status_name(node.get_name(), node.get_namespace())
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.period_s = period_s
-        self.counters: Counter[str] = Counter()
-        self.values: dict[str, Any] = {}
-        self.level = DiagnosticStatus.OK
-        self.message = "ok"
-        self._changed = True
-        self._urgent = False
-        self._last_publish = -math.inf
-        self._last_warning = -math.inf
-
-    def count(self, name: str, amount: int = 1) -> None:
-        self.counters[name] += amount
-        self._changed = True
-
-    def set(self, **values: Any) -> None:
-        for key, value in values.items():
-            if self.values.get(key, self) != value:
-                self.values[key] = value
-                self._changed = True
-
-    def status(self, level: bytes, message: str) -> None:
-        """Set the status; an error is published immediately."""
-        self.level, self.message = level, message
-        self._changed = True
-        if level == DiagnosticStatus.ERROR:
-            self.publish()
-
-    def warn(self, message: str) -> None:
-        """Level WARN with ``message`` (an ERROR stays), published at the next tick."""
-        self._last_warning = time.monotonic()
-        self.values["last_error"] = message
-        if self.level != DiagnosticStatus.ERROR:
-            self.level, self.message = DiagnosticStatus.WARN, message
-        self._changed = self._urgent = True
-
-    def clear(self) -> None:
-        """Level back to OK (from WARN or ERROR): the condition that raised it has ended.
-        Published at the next tick."""
-        self.level, self.message = DiagnosticStatus.OK, "ok"
-        self._changed = self._urgent = True
-
-    def tick(self, idle: bool) -> None:
-        now = time.monotonic()
-        if (self.level == DiagnosticStatus.WARN
-                and now - self._last_warning >= self.WARN_HOLD_PERIODS * self.period_s):
-            self.level, self.message = DiagnosticStatus.OK, "ok"
-            self._changed = True
-        if now - self._last_publish >= self.period_s or (self._changed and (idle or self._urgent)):
-            self.publish()
 
     def publish(self) -> None:
-        values = {**self.values, **self.counters}
-        status = DiagnosticStatus(
-            level=self.level, name=self._name, message=self.message,
-            hardware_id="edt", values=[KeyValue(key=k, value=_text(v)) for k, v in sorted(values.items())])
+        level, message = self.level, self.message
+        status = DiagnosticStatus(level=level, name=self._name, message=message, hardware_id="edt",
+                                  values=[KeyValue(key=k, value=v) for k, v in self.snapshot()])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(array)
-        self._changed = self._urgent = False
-        self._last_publish = time.monotonic()
-
-
-def _text(value: Any) -> str:
-    if value is None:
-        return ""
-    return repr(value) if isinstance(value, float) else str(value)
 
 
 class EdtNode(Node):

@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -70,13 +70,8 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 
 from edt_tether.contract import CONTROLLER_NODE, MANEUVER_ACTION
-from edt_tether.control.base import Controller
 from edt_tether.control.scheduled import use_planned_schedule
-from edt_tether.loop import controller_failure, diverged_sentence, divergence_limit_m
-from edt_tether.model import kernels
-from edt_tether.model.dynamics import TetherModel
-from edt_tether.model.equilibria import Equilibrium
-from edt_tether.model.errors import ParameterError, TetherModelError
+from edt_tether.model.errors import ParameterError
 from edt_tether.nodes.common import (
     LOOP_PUB_QOS,
     LOOP_SUB_QOS,
@@ -100,8 +95,10 @@ from edt_tether.nodes.params import (
     scenario_from_values,
 )
 from edt_tether.plan import PLAN_KEYS, read_plan
-from edt_tether.protocol.monitors import ActuatorCheck, HoldMonitor
-from edt_tether.scenario import CONTROLLERS, Scenario, build_controller
+from edt_tether.protocol.goals import GoalEnd, GoalTracker, goal_rejection
+from edt_tether.protocol.laws import LawSwitch
+from edt_tether.protocol.monitors import ActuatorCheck, HoldMonitor, monitor_errors
+from edt_tether.scenario import CONTROLLERS
 from edt_tether.settings import setting
 
 NODE_NAME = CONTROLLER_NODE
@@ -112,8 +109,6 @@ SCENARIO_FIELDS = ("controller", "from_res_u_ohm", "quadrant", "to_res_u_ohm", "
                    "convergence_x_tolerance_m", "convergence_y_bound_m", "tether")
 #: The plan keys the controller has as parameters (compared with a run plan's).
 CONTROLLER_PLAN_KEYS = tuple(key for key in PLAN_KEYS if key in SCENARIO_FIELDS)
-#: A change of these starts a new maneuver; other law settings keep the maneuver in progress.
-RETARGET_PARAMETERS = ("to_res_u_ohm", "to_quadrant")
 #: |x|, |y| of a state beyond this (m) is not a relative position of a tethered pair.
 POSITION_LIMIT_M = 1.0e7
 _STATE_FLOATS = ("x_m", "y_m", "x_dot_m_s", "y_dot_m_s", "tension_n", "current_a", "emf_v",
@@ -174,27 +169,12 @@ SPECS: tuple[ParamSpec, ...] = (
 
 
 @dataclass
-class _Law:
-    """The law in use and the maneuver it flies."""
-
-    scenario: Scenario
-    start: Equilibrium
-    target: Equilibrium
-    start_time_s: float
-    controller: Controller
-    reference_start_m: float | None = None
-    """Where x_Ad(t) starts; None: at ``start`` (the first maneuver, as simulate() flies it)."""
-
-
-@dataclass
 class _Goal:
     """An accepted Maneuver goal, tracked by the state callback."""
 
     handle: ServerGoalHandle
     done: Future
-    start_time_s: float | None = None
-    states: int = 0
-    y_values: list[float] = field(default_factory=list)
+    tracker: GoalTracker
 
 
 class ControllerNode(ManagedNode):
@@ -202,24 +182,19 @@ class ControllerNode(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        self._equilibria: dict[tuple[float, int], Equilibrium] = {}
-        self._model: TetherModel | None = None
-        self._candidate: tuple[Scenario, Equilibrium] | None = None
+        self._laws = LawSwitch(named_equilibrium)
         self._goal: _Goal | None = None
         self.params = NodeParameters(self, SPECS, self._check, self._apply, ready=lambda: self.configured)
 
     def configure(self) -> None:
-        self._model = None  # a new configure (after cleanup) starts from the parameters again
+        self._laws.forget()
         self._use_run_plan()
         self.params.validate_all()
         values = self.params.values
-        scenario, target = self._candidate
-        start = self._equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant, scenario)
-        self._law = _Law(scenario, start, target, 0.0,
-                         build_controller(scenario, self._model, start, target, 0.0))
-        self._pending: tuple[Scenario, Equilibrium, bool] | None = None
+        law = self._laws.begin()
+        start, target, scenario = law.start, law.target, law.scenario
+        self._control = law.control
         self._force_new_maneuver = False
-        self._divergence_m: float | None = None
         self._failure: str | None = None
         self._steps = StepSequence(values["max_step_jump"])
         self._law_min_ohm = math.inf
@@ -259,51 +234,30 @@ class ControllerNode(ManagedNode):
             plan = read_plan(path, scenario, CONTROLLER_PLAN_KEYS)
         except ParameterError as error:
             raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
-        self._equilibria.update(plan.equilibria())
+        self._laws.equilibria.update(plan.equilibria())
         if plan.schedule is not None:
             use_planned_schedule(scenario, plan.schedule)
         self.get_logger().info(f"run plan {path}: {len(plan.equilibria())} equilibria"
                                + (f", a schedule of {len(plan.schedule)} stages" if plan.schedule else "")
                                + " (not solved again)")
 
-    def _equilibrium(self, name: str, res_u_ohm: float, quadrant: int, scenario: Scenario) -> Equilibrium:
-        key = (res_u_ohm, quadrant)
-        if key not in self._equilibria:
-            self._equilibria[key] = named_equilibrium(name, res_u_ohm, quadrant, scenario.tether)
-        return self._equilibria[key]
-
     def _check(self, changes: dict[str, Any], values: dict[str, Any]) -> str | None:
         """Build the scenario, the target and a law from ``values``; the core's error is the reason."""
         try:
-            scenario = scenario_from_values(values, SCENARIO_FIELDS)
-            if self._model is None:
-                self._model = TetherModel(scenario.tether)
-                start = self._equilibrium("from_res_u_ohm", scenario.from_res_u_ohm, scenario.quadrant,
-                                          scenario)
-            else:
-                start = self._law.start
-            target = self._equilibrium("to_res_u_ohm", scenario.to_res_u_ohm, scenario.target_quadrant,
-                                       scenario)
-            build_controller(scenario, self._model, start, target, 0.0)
+            self._laws.check(scenario_from_values(values, SCENARIO_FIELDS))
         except ParameterError as error:
             return str(error)
-        self._candidate = (scenario, target)
         return None
 
     def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
-        scenario, target = self._candidate
-        # rclpy's set_parameters applies a list one parameter at a time: a retarget pending from
-        # an earlier parameter of the same update must survive the later ones.
-        new_maneuver = (self._force_new_maneuver or any(name in changes for name in RETARGET_PARAMETERS)
-                        or (self._pending is not None and self._pending[2]))
-        self._pending = (scenario, target, new_maneuver)
+        new_maneuver = self._laws.request(changes, self._force_new_maneuver)
         self._steps.max_jump = values["max_step_jump"]
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self._read_fault_settings(values)
         if not self._check_actuator.on and self._check_actuator.since_s is not None:
             self._actuator_follows("the check was switched off")
         if new_maneuver and self._goal is not None:
-            self._end_goal(False, "superseded by a parameter change")
+            self._end_goal(self._goal.tracker.end(False, "superseded by a parameter change"))
 
     def _read_fault_settings(self, values: dict[str, Any]) -> None:
         """The monitors' settings (edt_tether.protocol.monitors)."""
@@ -314,26 +268,18 @@ class ControllerNode(ManagedNode):
 
     def _install(self, time_s: float, x_m: float) -> None:
         """Put the pending law in place at ``time_s``; a new maneuver's reference starts at ``x_m``."""
-        scenario, target, new_maneuver = self._pending
-        self._pending = None
-        law = self._law
-        if new_maneuver:
-            start, start_time, reference_start_m = law.target, time_s, x_m
-        else:
-            start, start_time, reference_start_m = law.start, law.start_time_s, law.reference_start_m
-        self._law = _Law(scenario, start, target, start_time,
-                         build_controller(scenario, self._model, start, target, start_time,
-                                          reference_start_m), reference_start_m)
-        if new_maneuver:
+        if self._laws.install(time_s, x_m):
             self._failure = None
-            self._divergence_m = None
             self._x_error_abs_max_m = 0.0
+        law = self._laws.law
+        self._control = law.control
         self._report_law()
-        self.get_logger().info(f"{scenario.controller} law from t = {start_time:g} s: target "
-                               f"{scenario.to_res_u_ohm:g} ohm ({target.x_m:.1f}, {target.y_m:.1f}) m")
+        self.get_logger().info(f"{law.scenario.controller} law from t = {law.start_time_s:g} s: target "
+                               f"{law.scenario.to_res_u_ohm:g} ohm ({law.target.x_m:.1f}, "
+                               f"{law.target.y_m:.1f}) m")
 
     def _report_law(self) -> None:
-        law = self._law
+        law = self._laws.law
         self.diagnostics.set(controller=law.scenario.controller, target_x_m=law.target.x_m,
                              target_y_m=law.target.y_m, maneuver_start_s=law.start_time_s)
 
@@ -343,7 +289,7 @@ class ControllerNode(ManagedNode):
             reason = f"position ({msg.x_m!r}, {msg.y_m!r}) m is beyond {POSITION_LIMIT_M:g} m"
         if reason is None and msg.status not in _STATUSES:
             reason = f"status {msg.status} is not a STATUS_* value"
-        period = self._law.scenario.control_period_s
+        period = self._laws.law.scenario.control_period_s
         if reason is None and not stamp_matches(msg.header.stamp, msg.step * period):
             reason = f"stamp does not match step {msg.step}"
         return reason
@@ -357,8 +303,8 @@ class ControllerNode(ManagedNode):
         if not verdict.accepted:
             self.reject(f"{verdict}_states", f"step {msg.step} after {self._steps.last}")
             return
-        time_s = msg.step * self._law.scenario.control_period_s
-        if self._pending is not None:
+        time_s = msg.step * self._laws.law.scenario.control_period_s
+        if self._laws.pending:
             self._install(time_s, msg.x_m)
         if self._failure is not None:
             self.diagnostics.count("states_ignored_after_failure")
@@ -368,28 +314,17 @@ class ControllerNode(ManagedNode):
                 self._actuator_mismatch(time_s, msg)
             elif self._check_actuator.since_s is not None:
                 self._actuator_follows(f"at t = {time_s:g} s")
-        state = (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s)
-        target = self._law.target
-        # simulate()'s rule and sentence (edt_tether.loop), the same functions, not a copy
-        if self._divergence_m is None:
-            self._divergence_m = divergence_limit_m(state, target.x_m, target.y_m,
-                                                    self._law.scenario.divergence_error_m)
-        if kernels.diverged(target.x_m, target.y_m, msg.x_m, msg.y_m, self._divergence_m):
-            self._fail(diverged_sentence(self._divergence_m, time_s))
-            return
-        if msg.status != TetherState.STATUS_OK and self._hold_on_invalid:
+        # phases 1 and 2 of simulate()'s step (edt_tether.loop): the same object, not a copy
+        out = self._control.step(time_s, (msg.x_m, msg.x_dot_m_s, msg.y_m, msg.y_dot_m_s),
+                                 msg.status != TetherState.STATUS_OK and self._hold_on_invalid)
+        if out is None:
             self._hold(time_s, msg)
+            return
+        if isinstance(out, str):
+            self._fail(out)
             return
         if self._holds.holding:
             self._end_hold(time_s)
-        try:
-            out = self._law.controller.command(time_s, state)
-        except TetherModelError as error:
-            self._fail(controller_failure(time_s, error))
-            return
-        if not math.isfinite(out.res_u_ohm):
-            self._fail(f"controller at t = {time_s:g} s: the law returned Res_u = {out.res_u_ohm!r}")
-            return
         if out.res_u_ohm < 0.0:
             self.diagnostics.count("infeasible_commands")
         if out.res_u_ohm < self._law_min_ohm:
@@ -413,7 +348,7 @@ class ControllerNode(ManagedNode):
         x_error_m = msg.x_m - x_ref_m
         if abs(x_error_m) > self._x_error_abs_max_m:
             self._x_error_abs_max_m = abs(x_error_m)
-        switch = getattr(self._law.controller, "switch_time_s", None)
+        switch = getattr(self._control.controller, "switch_time_s", None)
         self.diagnostics.set(last_step=msg.step, hybrid_switch_time_s=switch, x_error_m=x_error_m,
                              x_error_abs_max_m=self._x_error_abs_max_m)
         if self._goal is not None:
@@ -444,7 +379,7 @@ class ControllerNode(ManagedNode):
     def _actuator_mismatch(self, time_s: float, msg: TetherState) -> None:
         """The applied Res_u of state ``msg`` is not the command of the previous step."""
         self.diagnostics.count("actuator_mismatch_steps")
-        previous_s = (msg.step - 1) * self._law.scenario.control_period_s
+        previous_s = (msg.step - 1) * self._laws.law.scenario.control_period_s
         update = self._check_actuator.mismatch(time_s, previous_s, self._last_res_u_ohm, msg.res_u_ohm)
         if update.error_started:
             self.get_logger().error(update.error)
@@ -467,38 +402,19 @@ class ControllerNode(ManagedNode):
         Called when one of them starts, changes or ends: ERROR while a hold is too long or the
         actuator does not follow (both messages if both), else OK (a hold in progress raises its
         WARN again at its next state)."""
-        if self._failure is not None:
-            return
-        diagnostics = self.diagnostics
-        errors = [text for text in (self._check_actuator.error, self._holds.error) if text is not None]
-        if not errors:
-            diagnostics.clear()
-        elif diagnostics.level != DiagnosticStatus.ERROR:
-            diagnostics.status(DiagnosticStatus.ERROR, "; ".join(errors))
-        else:
-            # Already published as an ERROR: the text goes out with the next publication, not at
-            # once (a stuck actuator would otherwise publish /diagnostics on every step).
-            diagnostics.message = "; ".join(errors)
+        if self._failure is None:
+            self.diagnostics.show_errors(monitor_errors(self._check_actuator, self._holds))
 
     def _fail(self, message: str) -> None:
         self._failure = message
         self.get_logger().error(message)
         self.diagnostics.status(DiagnosticStatus.ERROR, message)
         if self._goal is not None:
-            self._end_goal(False, message)
+            self._end_goal(self._goal.tracker.end(False, message))
 
     def _on_goal(self, goal: Maneuver.Goal) -> GoalResponse:
-        reason = None
-        if not self.active:
-            reason = "the controller is not active (lifecycle)"
-        elif goal.controller not in ("", *CONTROLLERS):
-            reason = f"controller {goal.controller!r} must be empty or one of {', '.join(CONTROLLERS)}"
-        elif goal.quadrant not in (0, 3, 4):
-            reason = f"quadrant {goal.quadrant} must be 0 (unchanged), 3 or 4"
-        elif not (math.isfinite(goal.target_res_u_ohm) and 0.0 <= goal.target_res_u_ohm <= 1.0e5):
-            reason = f"target_res_u_ohm = {goal.target_res_u_ohm!r} must be in [0, 1e5] ohm"
-        elif not (math.isfinite(goal.maneuver_time_s) and 1.0e-3 <= goal.maneuver_time_s <= 1.0e9):
-            reason = f"maneuver_time_s = {goal.maneuver_time_s!r} must be in [0.001, 1e9] s"
+        reason = ("the controller is not active (lifecycle)" if not self.active else
+                  goal_rejection(goal.controller, goal.quadrant, goal.target_res_u_ohm, goal.maneuver_time_s))
         if reason is not None:
             self.get_logger().warning(f"Maneuver goal rejected: {reason}")
             return GoalResponse.REJECT
@@ -510,7 +426,7 @@ class ControllerNode(ManagedNode):
     async def _execute(self, goal_handle: ServerGoalHandle) -> Maneuver.Result:
         goal = goal_handle.request
         if self._goal is not None:
-            self._end_goal(False, "preempted by a new goal")
+            self._end_goal(self._goal.tracker.end(False, "preempted by a new goal"))
         changes = [Parameter("to_res_u_ohm", value=float(goal.target_res_u_ohm)),
                    Parameter("maneuver_time_s", value=float(goal.maneuver_time_s))]
         if goal.quadrant:
@@ -523,54 +439,46 @@ class ControllerNode(ManagedNode):
         if not result.successful:
             goal_handle.abort()
             return Maneuver.Result(success=False, message=result.reason)
-        self._goal = _Goal(goal_handle, Future())
+        self._goal = _Goal(goal_handle, Future(), GoalTracker())
         return await self._goal.done
 
     def _track_goal(self, time_s: float, msg: TetherState, x_ref_m: float) -> None:
         goal = self._goal
         if goal.handle.is_cancel_requested:
-            self._end_goal(None, "canceled; the law keeps the new target")
+            self._end_goal(goal.tracker.end(None, "canceled; the law keeps the new target"))
             return
-        law = self._law
-        if goal.start_time_s is None:
-            goal.start_time_s = law.start_time_s
-        goal.states += 1
-        goal.y_values.append(msg.y_m)
-        maneuver = law.scenario.maneuver_time_s
-        if goal.states % self.params.values["feedback_every_steps"] == 0:
-            goal.handle.publish_feedback(Maneuver.Feedback(
-                progress=min(1.0, (time_s - goal.start_time_s) / maneuver), x_error_m=msg.x_m - x_ref_m,
-                y_error_m=msg.y_m - law.target.y_m, sim_time_s=time_s - goal.start_time_s))
-        if time_s >= goal.start_time_s + maneuver + self.params.values["goal_settle_time_s"]:
-            dx, dy = msg.x_m - law.target.x_m, msg.y_m - law.target.y_m
-            success = (abs(dx) <= law.scenario.convergence_x_tolerance_m
-                       and abs(dy) <= law.scenario.convergence_y_bound_m)
-            self._end_goal(success, f"{'reached' if success else 'missed'} the target at t = "
-                           f"{time_s:g} s: error ({dx:.3f}, {dy:.3f}) m", abs(dx))
+        law, values = self._laws.law, self.params.values
+        end = goal.tracker.track(time_s, msg.x_m, msg.y_m, law, values["goal_settle_time_s"])
+        if goal.tracker.states % values["feedback_every_steps"] == 0:
+            progress, x_error_m, y_error_m, sim_time_s = goal.tracker.feedback(time_s, msg.x_m, msg.y_m,
+                                                                                x_ref_m, law)
+            goal.handle.publish_feedback(Maneuver.Feedback(progress=progress, x_error_m=x_error_m,
+                                                           y_error_m=y_error_m, sim_time_s=sim_time_s))
+        if end is not None:
+            self._end_goal(end)
 
-    def _end_goal(self, success: bool | None, message: str, final_error_m: float = math.nan) -> None:
-        """Finish the active goal: succeeded (True), aborted (False) or canceled (None)."""
+    def _end_goal(self, end: GoalEnd) -> None:
+        """Finish the active goal: succeeded, aborted or canceled (``end.success`` True, False, None)."""
         goal, self._goal = self._goal, None
-        y = goal.y_values
-        result = Maneuver.Result(success=bool(success), final_error_m=final_error_m,
-                                 y_peak_to_peak_m=(max(y) - min(y)) if y else 0.0, message=message)
-        if success is None:
+        result = Maneuver.Result(success=bool(end.success), final_error_m=end.final_error_m,
+                                 y_peak_to_peak_m=end.y_peak_to_peak_m, message=end.message)
+        if end.success is None:
             goal.handle.canceled()
-        elif success:
+        elif end.success:
             goal.handle.succeed()
         else:
             goal.handle.abort()
-        self.get_logger().info(f"Maneuver goal ended: {message}")
+        self.get_logger().info(f"Maneuver goal ended: {end.message}")
         goal.done.set_result(result)
 
     def deactivate(self) -> None:
         if self._goal is not None:
-            self._end_goal(False, "the controller was deactivated")
+            self._end_goal(self._goal.tracker.end(False, "the controller was deactivated"))
 
     def tick(self) -> None:
         super().tick()
         if self._goal is not None and self._goal.handle.is_cancel_requested:
-            self._end_goal(None, "canceled; the law keeps the new target")
+            self._end_goal(self._goal.tracker.end(None, "canceled; the law keeps the new target"))
 
 
 def main(argv: list[str] | None = None) -> int:

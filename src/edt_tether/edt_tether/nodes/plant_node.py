@@ -50,7 +50,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker
 
 from edt_tether.contract import PLANT_NODE, SUBSATELLITE_POSITION_TOPIC, TETHER_MARKER_TOPIC
-from edt_tether.loop import plant_failure
+from edt_tether.loop import PlantPhase
 from edt_tether.model.dynamics import TetherModel
 from edt_tether.model.errors import ParameterError, TetherModelError
 from edt_tether.model.plant import TetherPlant
@@ -152,11 +152,13 @@ class PlantNode(ManagedNode):
         except ParameterError as error:
             raise ConfigError(f"{self.get_name()}: invalid parameters: {error}") from None
         self._plant = TetherPlant(model, initial_state(scenario, start), scenario.substep_s)
+        # phase 4 of simulate()'s step (edt_tether.loop): the same object, not a copy
+        self._integration = PlantPhase(self._plant, model.inherent_resistance_ohm, scenario.control_period_s)
         # A second model for the published quantities, so that the integrating model's arc
         # warm start sees exactly the calls simulate() makes.
         self._probe = TetherModel(scenario.tether)
         self._max_tension_n = scenario.tether.max_tension_n
-        self._res_i = model.inherent_resistance_ohm
+        self._res_i = self._integration.res_i_ohm
         self._period = scenario.control_period_s
         self._final_step = int(round(scenario.duration_s / scenario.control_period_s))
         self._lockstep = values["mode"] == "lockstep"
@@ -203,8 +205,7 @@ class PlantNode(ManagedNode):
             self._last_step_wall = now
             self.get_logger().info(f"resumed at step {self._step} ({self._phase})")
             if self._lockstep and self._phase == "running" and self._applied_step == self._step:
-                # the answer to the current step came while paused
-                self._finish() if self._step == self._final_step else self._advance()
+                self._answered()  # the answer to the current step came while paused
 
     def deactivate(self) -> None:
         if self._phase in ("waiting", "matched"):
@@ -346,25 +347,28 @@ class PlantNode(ManagedNode):
                 # the answer to a step the plant has already left after lockstep_timeout_s: the
                 # resistor is there now, but the step the plant waits for is still unanswered
                 self.diagnostics.count("late_actuator_states")
-            elif self._step == self._final_step:
-                self._finish()
             else:
-                self._advance()
+                self._answered()
 
     def _close_loop(self) -> float:
         """Note the wall time the loop closed (the actuator state of step 0 is in); returns it."""
         self._loop_closed_wall = time.monotonic()
         return self._loop_closed_wall
 
+    def _answered(self) -> None:
+        """Lockstep: the current step k is answered; phase 4 unless k is the last step."""
+        if self._step == self._final_step:
+            self._finish()
+        else:
+            self._advance()
+
     def _advance(self) -> None:
         self._last_step_wall = time.monotonic()
-        time_s = self._step * self._period
         if self._applied_step != self._step:
             self.diagnostics.count("late_steps")
-        try:
-            self._plant.advance(self._applied_ohm + self._res_i, self._period)
-        except TetherModelError as error:
-            self._fail(plant_failure(time_s, error))
+        failure = self._integration.advance(self._step * self._period, self._applied_ohm)
+        if failure is not None:
+            self._fail(failure)
             return
         self._step += 1
         self._publish_state()
@@ -434,10 +438,7 @@ class PlantNode(ManagedNode):
                 self.diagnostics.warn(f"no actuator state for step {self._step} within {timeout_s:g} s: "
                                       f"advancing with {self._applied_ohm:g} ohm of step "
                                       f"{self._applied_step}")
-                if self._step == self._final_step:
-                    self._finish()
-                else:
-                    self._advance()
+                self._answered()
         elif self._phase == "running" and not self._lockstep:
             now = time.monotonic()
             deadline = self._deadline()

@@ -122,3 +122,9 @@ class ActuatorCheck:
         self.since_s = None
         had_error, self.error = self.error is not None, None
         return had_error
+
+
+def monitor_errors(check: ActuatorCheck, holds: HoldMonitor) -> list[str]:
+    """The ERROR texts of the controller's monitors that have one, the actuator check's first
+    (:meth:`edt_tether.protocol.status.NodeStatus.show_errors` sets the level from them)."""
+    return [text for text in (check.error, holds.error) if text is not None]
