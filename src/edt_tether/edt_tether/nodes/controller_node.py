@@ -2,9 +2,12 @@
 
 For every accepted TetherState step k it publishes ResistanceCommand step k, computed by the
 law of :func:`edt_tether.scenario.build_controller` at t_k = k * control_period_s (the time
-simulate() uses, not the rounded stamp). Before the command it applies simulate()'s
-divergence rule; a divergence or a model error stops the commands and is reported on
-/diagnostics in simulate()'s words, until a new maneuver is set.
+simulate() uses, not the rounded stamp), through simulate()'s phases 1 and 2 (the divergence
+rule, then the law: :class:`edt_tether.loop.ControlPhase`); a divergence or a model error stops
+the commands and is reported on /diagnostics in simulate()'s words, until a new maneuver is
+set. Law installation (:mod:`edt_tether.protocol.laws`), goal verdicts
+(:mod:`edt_tether.protocol.goals`) and the monitors (:mod:`edt_tether.protocol.monitors`) are
+ROS-free; this file wires them to parameters, the action server and /diagnostics.
 
 A law may ask for Res_u < 0 (more conductance than exists). The node publishes 0 ohm, the
 physical floor, instead: the actuator refuses negative commands as malformed, and clamping
