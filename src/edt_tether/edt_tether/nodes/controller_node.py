@@ -197,6 +197,7 @@ class ControllerNode(ManagedNode):
         law = self._laws.begin()
         start, target, scenario = law.start, law.target, law.scenario
         self._control = law.control
+        self._period = scenario.control_period_s  # read-only: the same for every law
         self._force_new_maneuver = False
         self._failure: str | None = None
         self._steps = StepSequence(values["max_step_jump"])
@@ -292,8 +293,7 @@ class ControllerNode(ManagedNode):
             reason = f"position ({msg.x_m!r}, {msg.y_m!r}) m is beyond {POSITION_LIMIT_M:g} m"
         if reason is None and msg.status not in _STATUSES:
             reason = f"status {msg.status} is not a STATUS_* value"
-        period = self._laws.law.scenario.control_period_s
-        if reason is None and not stamp_matches(msg.header.stamp, msg.step * period):
+        if reason is None and not stamp_matches(msg.header.stamp, msg.step * self._period):
             reason = f"stamp does not match step {msg.step}"
         return reason
 
@@ -306,7 +306,7 @@ class ControllerNode(ManagedNode):
         if not verdict.accepted:
             self.reject(f"{verdict}_states", f"step {msg.step} after {self._steps.last}")
             return
-        time_s = msg.step * self._laws.law.scenario.control_period_s
+        time_s = msg.step * self._period
         if self._laws.pending:
             self._install(time_s, msg.x_m)
         if self._failure is not None:
@@ -382,7 +382,7 @@ class ControllerNode(ManagedNode):
     def _actuator_mismatch(self, time_s: float, msg: TetherState) -> None:
         """The applied Res_u of state ``msg`` is not the command of the previous step."""
         self.diagnostics.count("actuator_mismatch_steps")
-        previous_s = (msg.step - 1) * self._laws.law.scenario.control_period_s
+        previous_s = (msg.step - 1) * self._period
         update = self._check_actuator.mismatch(time_s, previous_s, self._last_res_u_ohm, msg.res_u_ohm)
         if update.error_started:
             self.get_logger().error(update.error)

@@ -10,8 +10,9 @@ Lockstep (``mode: lockstep``), the sequence of :func:`edt_tether.simulation.simu
 2. the controller answers with ResistanceCommand step k, the actuator with ActuatorState
    step k (its ``update(command, period)``);
 3. on ActuatorState step k, advance one period with its ``res_u_applied_ohm`` + Res_i
-   (simulate()'s phase 4, :class:`edt_tether.loop.PlantPhase`) and go to 1 with k + 1. After step N = round(duration_s / control_period_s) and its actuator
-   state, the plant stops stepping (it keeps serving parameters).
+   (simulate()'s phase 4, :class:`edt_tether.loop.PlantPhase`) and go to 1 with k + 1.
+   After step N = round(duration_s / control_period_s) and its actuator state, the plant
+   stops stepping (it keeps serving parameters).
 
 Realtime (``mode: realtime``): once the actuator state of step 0 has come back (the loop is
 closed), the plant publishes state k at wall time start + t_k / real_time_factor and
