@@ -88,3 +88,24 @@ def test_join_gate_refuses_invalid_samples_without_waiting_for_the_readers() -> 
     gate.admit(_Msg(step=2, ok=False))  # arrives while the readers are missing
     gate.release(lambda m: m.ok, processed.append)
     assert [m.step for m in processed] == [1, 2] and gate.newest_held_step() == 0
+
+
+def test_a_gate_waiting_for_its_readers_reports_after_2_s_then_every_10_s(monkeypatch) -> None:
+    from edt_tether.protocol import join
+
+    now = {"s": 50.0}
+    monkeypatch.setattr(join.time, "monotonic", lambda: now["s"])
+    matched = {"readers": 0}
+    gate = JoinGate(settle_s=0.0, ready=lambda: matched["readers"] >= 1)
+    assert not gate.wait_report_due()  # nothing held yet
+    gate.admit(_Msg(step=0, ok=True))
+    reports = []
+    for tenth in range(1, 250):  # 24.9 s of ticks, every 0.1 s
+        now["s"] = 50.0 + tenth / 10
+        if gate.wait_report_due():
+            reports.append(round(gate.held_for_s(), 1))
+    assert reports == [2.0, 12.0, 22.0]
+    matched["readers"] = 1
+    now["s"] += 100.0
+    assert not gate.wait_report_due()  # matched: nothing to report
+    assert not JoinGate(settle_s=1.0).wait_report_due()  # no writer to wait for

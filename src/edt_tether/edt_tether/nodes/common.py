@@ -139,7 +139,6 @@ class EdtNode(Node):
         self.executable_name = node_name
         self.diagnostics = Diagnostics(self, 1.0)
         self._gates: list[tuple[JoinGate, Callable[[Any], bool], Callable[[Any], None], Any, int]] = []
-        self._wait_logs = 0
         self._activity = 0
         self._seen_activity = 0
         self._last_activity_wall = time.monotonic()
@@ -177,10 +176,8 @@ class EdtNode(Node):
         gated.__name__ = callback.__name__
         return gated
 
-    #: A gate that holds the first sample this long (wall) for its writer's readers says so in the
-    #: log, again every ``WAIT_LOG_PERIOD_S``.
-    WAIT_LOG_AFTER_S = 2.0
-    WAIT_LOG_PERIOD_S = 10.0
+    #: See :attr:`JoinGate.WAIT_LOG_AFTER_S`.
+    WAIT_LOG_AFTER_S = JoinGate.WAIT_LOG_AFTER_S
 
     def _release_gates(self) -> None:
         for gate, is_valid, guarded, writer, readers in self._gates:
@@ -189,16 +186,11 @@ class EdtNode(Node):
                 self.diagnostics.count("superseded_on_join", superseded)
                 self.get_logger().info(f"joined a running loop: {superseded} older samples of "
                                        f"{guarded.__name__} superseded by the newest one")
-            if writer is None or gate.held_for_s() < (self.WAIT_LOG_AFTER_S
-                                                       + self._wait_logs * self.WAIT_LOG_PERIOD_S):
-                continue
-            matched = writer.get_subscription_count()
-            if matched < readers:
-                self._wait_logs += 1
+            if gate.wait_report_due():
                 self.get_logger().warning(
                     f"holding step {gate.newest_held_step()} for {gate.held_for_s():.1f} s: "
-                    f"{writer.topic_name} has matched {matched} of its {readers} readers (the loop's "
-                    "next node); the node answers once it has matched")
+                    f"{writer.topic_name} has matched {writer.get_subscription_count()} of its {readers} "
+                    "readers (the loop's next node); the node answers once it has matched")
         self._gates = [entry for entry in self._gates if not entry[0].is_open]
 
     def reject(self, what: str, reason: str) -> None:

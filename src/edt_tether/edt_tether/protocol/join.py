@@ -39,9 +39,15 @@ class JoinGate:
     step 0, which is then answered once both conditions hold.
     """
 
+    #: A gate that holds its first sample this long (wall) for its writer's readers says so
+    #: (:meth:`wait_report_due`), again every ``WAIT_LOG_PERIOD_S``.
+    WAIT_LOG_AFTER_S = 2.0
+    WAIT_LOG_PERIOD_S = 10.0
+
     def __init__(self, settle_s: float, ready: Callable[[], bool] | None = None) -> None:
         self.settle_s = settle_s
         self.ready = ready
+        self._wait_reports = 0
         self.is_open = settle_s <= 0.0 and ready is None
         self._held: list[Any] = []
         #: Leading held samples already found valid while the readers were missing.
@@ -61,6 +67,18 @@ class JoinGate:
     def held_for_s(self) -> float:
         """Wall time since the first sample of the window (0 if none is held)."""
         return 0.0 if not self._held or self._first_wall is None else time.monotonic() - self._first_wall
+
+    def wait_report_due(self) -> bool:
+        """Whether the node should now say (once) that it still holds its first sample for its
+        writer's readers: after :attr:`WAIT_LOG_AFTER_S`, then every :attr:`WAIT_LOG_PERIOD_S`."""
+        if self.ready is None or self.is_open:
+            return False
+        if self.held_for_s() < self.WAIT_LOG_AFTER_S + self._wait_reports * self.WAIT_LOG_PERIOD_S:
+            return False
+        if self.ready():
+            return False
+        self._wait_reports += 1
+        return True
 
     def newest_held_step(self) -> int | None:
         return max((msg.step for msg in self._held), default=None)
