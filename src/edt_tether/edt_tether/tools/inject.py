@@ -28,6 +28,9 @@ Each message read on ``input_topic`` goes through these stages, in this order:
 Until the output writer has matched ``1 + observer_count`` readers (the loop's next node and
 the observers, as the nodes' first answer waits: :class:`edt_tether.nodes.common.JoinGate`),
 every message is queued, then forwarded in order; after that the injector never waits again.
+The three loop nodes no longer count observers (the lifecycle manager waits for them before it
+activates the loop); the injector is not a managed node, so that wait is still its own
+(docs/ros.md, "Launcher supervision and scheduled faults", says why it stays).
 
 The message type is ``message_type`` (one of the three loop messages) or, with ``auto``, the
 type the input's publishers announce (:func:`edt_tether.tools.graph.wait_for_publisher`).
