@@ -78,7 +78,7 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     TETHER_STATE_TOPIC,
     status_name,
 )
-from edt_tether.nodes.params import ConfigError
+from edt_tether.nodes.params import ConfigError, wildcard_defaults_text
 from edt_tether.protocol.checks import STAMP_TOLERANCE_NS, bad_fields, stamp_matches, stamp_ns  # noqa: F401
 from edt_tether.protocol.join import JoinGate  # noqa: F401 - re-exported for the nodes and tests
 from edt_tether.protocol.sequencing import StepSequence, Verdict  # noqa: F401
@@ -415,33 +415,6 @@ def make_executor(context: Context | None = None) -> Executor:
         else:
             return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
-
-
-def wildcard_defaults_text(node_name: str) -> str | None:
-    """The parameters rclpy declares itself (``use_sim_time``) from the package defaults of the
-    executable ``node_name``, as a parameter file for any node name (``/**:``), so that a
-    renamed node still gets them.
-
-    Only those: the node's own parameters are declared with the package defaults as their
-    default values (:class:`~edt_tether.nodes.params.NodeParameters`). Passing every default as
-    a file hid a wrong type: rcl merges a ``-p to_res_u_ohm:=fifty`` with the file's
-    ``to_res_u_ohm: 50.0`` of the same key and kept the double, so the string was silently
-    ignored instead of refused (measured; the refusal is now one line, exit 2).
-    """
-    from edt_tether.nodes.params import load_defaults
-
-    defaults = load_defaults(node_name)
-    own = {key: defaults[key] for key in ROS_DECLARED if key in defaults}
-    if not own:  # rcl refuses an empty ros__parameters mapping
-        return None
-    lines = ['"/**":', "  ros__parameters:"]
-    lines += [f"    {key}: {'true' if value is True else 'false' if value is False else value}"
-              for key, value in own.items()]
-    return "\n".join(lines) + "\n"
-
-
-#: Parameters rclpy declares itself, whose package defaults reach it only as overrides.
-ROS_DECLARED = ("use_sim_time",)
 
 
 def close_context(context: Context, nodes: Iterable[Node] = (), executor: Executor | None = None) -> None:

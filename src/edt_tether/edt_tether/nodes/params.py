@@ -170,6 +170,31 @@ def load_defaults(node_name: str) -> dict[str, Any]:
         raise ConfigError(f"{node_name}: config file lacks '{node_name}: ros__parameters:'") from None
 
 
+#: Parameters rclpy declares itself, whose package defaults reach it only as overrides.
+ROS_DECLARED = ("use_sim_time",)
+
+
+def wildcard_defaults_text(node_name: str) -> str | None:
+    """The parameters rclpy declares itself (``use_sim_time``) from the package defaults of the
+    executable ``node_name``, as a parameter file for any node name (``/**:``), so that a
+    renamed node still gets them.
+
+    Only those: the node's own parameters are declared with the package defaults as their
+    default values (:class:`~edt_tether.nodes.params.NodeParameters`). Passing every default as
+    a file hid a wrong type: rcl merges a ``-p to_res_u_ohm:=fifty`` with the file's
+    ``to_res_u_ohm: 50.0`` of the same key and kept the double, so the string was silently
+    ignored instead of refused (measured; the refusal is now one line, exit 2).
+    """
+    defaults = load_defaults(node_name)
+    own = {key: defaults[key] for key in ROS_DECLARED if key in defaults}
+    if not own:  # rcl refuses an empty ros__parameters mapping
+        return None
+    lines = ['"/**":', "  ros__parameters:"]
+    lines += [f"    {key}: {'true' if value is True else 'false' if value is False else value}"
+              for key, value in own.items()]
+    return "\n".join(lines) + "\n"
+
+
 def node_values_from_scenario(scenario_dict: Mapping[str, Any], specs: Iterable[ParamSpec]) -> dict[str, Any]:
     """Parameter values (dotted names, ROS types) of the specs that are scenario fields."""
     flat = _flatten(scenario_dict)
