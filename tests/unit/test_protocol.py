@@ -10,6 +10,8 @@ from edt_tether.protocol.sequencing import StepSequence, Verdict
 
 def test_protocol_modules_import_without_rclpy() -> None:
     code = ("import sys, edt_tether.protocol.sequencing, edt_tether.protocol.join, edt_tether.plan, "
+            "edt_tether.protocol.laws, edt_tether.protocol.goals, edt_tether.protocol.monitors, "
+            "edt_tether.protocol.status, edt_tether.protocol.checks, edt_tether.loop, "
             "edt_tether.contract, edt_tether.tools.lifecycle; print('rclpy' in sys.modules)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "False"
