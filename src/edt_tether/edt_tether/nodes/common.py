@@ -83,6 +83,7 @@ from edt_tether.protocol.checks import STAMP_TOLERANCE_NS, bad_fields, stamp_mat
 from edt_tether.protocol.join import JoinGate  # noqa: F401 - re-exported for the nodes and tests
 from edt_tether.protocol.sequencing import StepSequence, Verdict  # noqa: F401
 from edt_tether.protocol.status import NodeStatus
+from edt_tether.protocol.transitions import refusal, transition_available
 
 
 def _loop_qos(depth: int) -> QoSProfile:
@@ -277,14 +278,11 @@ class ManagedNode(LifecycleNodeMixin, EdtNode):
         """The change_state service: a transition the current state has, else success = false,
         a warning naming the state, and ``refused_transitions`` counted on /diagnostics."""
         transition = request.transition
-        available = self._state_machine.available_transitions  # (id, label, start, ..., goal, ...)
-        if any((transition.label and transition.label == label) or (not transition.label and
-               transition.id == transition_id) for transition_id, label, *_ in available):
+        available = self._state_machine.available_transitions
+        if transition_available(transition.label, transition.id, available):
             return self._change_state_unguarded(request, response)
-        state = self._state_machine.current_state[1]
-        self.get_logger().warning(f"lifecycle transition {transition.label or transition.id} refused: "
-                                  f"not available in state {state!r} (available: "
-                                  f"{', '.join(label for _id, label, *_ in available) or 'none'})")
+        self.get_logger().warning(refusal(transition.label, transition.id,
+                                          self._state_machine.current_state[1], available))
         self.diagnostics.count("refused_transitions")
         response.success = False
         return response
