@@ -132,6 +132,27 @@ def test_interpreted_batch_is_bit_equal_to_simulate() -> None:
         assert batch.summary(case, row)["final_state"] == offline["final_state"]
 
 
+def test_a_law_that_returns_a_non_finite_res_u_ends_the_batch_case_as_it_ends_simulate(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Phase 2's guard against a defective law is in the kernel too: same step, same sentence."""
+    batch.compiled_kernels()  # built from the module as it is (a scheduled law verifies on them)
+    law_command = kernels.law_command
+
+    def defective(c, law, state, time_s, *position):
+        out, state = law_command(c, law, state, time_s, *position)
+        return (out._replace(res_u_ohm=math.nan) if time_s >= 30.0 else out), state
+
+    monkeypatch.setattr(kernels, "law_command", defective)
+    for controller in ("hybrid", "scheduled"):  # the laws whose scalar path calls law_command
+        scenario = Scenario(controller=controller, duration_s=200.0)
+        offline = simulate(scenario).summary()
+        case = batch.prepare(scenario)
+        outcome = batch.summary(case, batch.run([case], compiled=False)[0])
+        assert offline["failure"] == "controller at t = 30 s: the law returned Res_u = nan"
+        assert (outcome["failure"], outcome["steps"]) == (offline["failure"], offline["steps"]) == \
+            (offline["failure"], 3)
+
+
 def _random_inputs(rng: np.random.Generator, count: int):
     c = batch.prepare(Scenario()).constants
     for _ in range(count):

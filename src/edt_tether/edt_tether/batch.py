@@ -32,6 +32,7 @@ from edt_tether.loop import (
     controller_failure,
     diverged_sentence,
     divergence_limit_m,
+    law_output_failure,
     plant_failure,
     summary_from_totals,
     window_start_s,
@@ -259,6 +260,8 @@ def failure_sentence(case: PreparedCase, ended: kernels.CaseOutcome) -> str | No
         return None
     if failure == Failure.DIVERGED:
         return diverged_sentence(case.plan.divergence_limit_m, ended.failure_time_s)
+    if ended.status == kernels.NON_FINITE_COMMAND:
+        return law_output_failure(ended.failure_time_s, ended.failure_detail)
     error = model_error(case.scenario.tether, ended.status, ended.failure_x_m, ended.failure_y_m,
                         ended.failure_detail, ended.failure_detail)
     if failure == Failure.CONTROLLER:

@@ -26,8 +26,8 @@ construction, not by parallel copies:
 :func:`run_steps` composes them in one process in the order above; over ROS the order is the
 message flow (state k -> command k -> actuator state k -> state k + 1). The batch kernel
 (:func:`edt_tether.model.kernels.run_case`, compiled) runs the same sequence on the same
-kernel functions, without phase 2's check of a non-finite Res_u (a guard against a defective
-law), and is pinned to ``simulate()`` by tests.
+kernel functions, phase 2's check of a non-finite Res_u (a guard against a defective law)
+included (status ``NON_FINITE_COMMAND``), and is pinned to ``simulate()`` by tests.
 
 The summary (``edt simulate --json``, the campaign's Parquet rows, ``edt launch``) is computed
 from :class:`~edt_tether.model.kernels.RunTotals`, the running figures every path adds its

@@ -38,6 +38,8 @@ STRAIGHT_TETHER = 4
 STRAIGHT_CHORD = 5
 #: An RK4 period ended in a non-finite state.
 NON_FINITE_RESULT = 6
+#: A law returned a non-finite Res_u (a guard against a defective law; its value is the detail).
+NON_FINITE_COMMAND = 7
 
 #: Control laws (the ``law`` of :class:`LawSettings`).
 LAW_LINEAR = 1
@@ -774,6 +776,10 @@ def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: Pote
         out, law_state = law_command(c, law, law_state, time_s, x, xd, y, yd)
         if out.status != OK:
             failure, failure_time, status, fail_x, fail_y, detail = 2, time_s, out.status, x, y, out.detail
+            break
+        if not math.isfinite(out.res_u_ohm):
+            failure, failure_time, status, detail = 2, time_s, NON_FINITE_COMMAND, out.res_u_ohm
+            fail_x, fail_y = x, y
             break
         wiper, applied, was_range_limited, was_rate_limited, was_infeasible, _ = potentiometer_update(
             pot, wiper, out.res_u_ohm, plan.period_s)
