@@ -104,16 +104,38 @@ def _covered(chunk_dir: Path) -> list[tuple[int, int]]:
     return sorted(ranges)
 
 
-def pending_ranges(spec: CampaignSpec, covered: Iterable[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Chunks of at most ``chunk_size`` cases over every case no chunk file covers."""
+def pending_ranges(spec: CampaignSpec, covered: Iterable[tuple[int, int]],
+                   workers: int = 1) -> list[tuple[int, int]]:
+    """Chunks of at most ``chunk_size`` cases over every case no chunk file covers, in case
+    order, the last ones smaller (guided self-scheduling).
+
+    A chunk takes ``chunk_size`` cases while more than ``2 * workers`` chunks of that size
+    remain; from there each takes ``ceil(remaining / (2 * workers))``, but not fewer than
+    ``chunk_size // 8`` (at least 1). With equal chunks to the end, one worker may still run
+    its last chunk while the others are idle: up to a chunk's time lost per worker (a
+    linear-law case that diverges early ends early, so chunks are not equal). Which cases form a
+    chunk changes no result (a case depends only on its index), and a rerun resumes from any
+    chunk files.
+    """
     gaps = []
     position = 0
     for start, stop in [*sorted(covered), (spec.cases, spec.cases)]:
         if start > position:
             gaps.append((position, min(start, spec.cases)))
         position = max(position, stop)
-    return [(begin, min(begin + spec.chunk_size, stop)) for start, stop in gaps
-            for begin in range(start, stop, spec.chunk_size)]
+    remaining = sum(stop - start for start, stop in gaps)
+    smallest = max(1, spec.chunk_size // 8)
+    ranges = []
+    for start, stop in gaps:
+        begin = start
+        while begin < stop:
+            size = min(spec.chunk_size, max(smallest, -(-remaining // (2 * max(1, workers)))), stop - begin)
+            if 0 < stop - begin - size < smallest and stop - begin <= spec.chunk_size:
+                size = stop - begin
+            ranges.append((begin, begin + size))
+            begin += size
+            remaining -= size
+    return ranges
 
 
 @dataclass
@@ -219,9 +241,26 @@ def campaign_summary(table: Any, wall_time_s: float, cases_run: int, workers: in
     }
 
 
-def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
+#: Dask settings of a local cluster (docs/campaign.md, "Cluster overhead"). Dask's defaults
+#: sample each worker's stack every 10 ms (the dashboard's profile), tick every event loop
+#: every 20 ms, and poll the system and each worker's memory several times a second: on this
+#: 2-core machine 2.8 s of CPU beside 8 s of kernels per 1,000 cases, taken from the cores
+#: the kernels run on; with these, 0.9-1.1 s (benchmarks/bench_cluster_overhead.py measures
+#: it). No dashboard is started, so nothing reads the profile; a worker's memory is still
+#: watched, once a second. A cluster given by ``--scheduler`` keeps its own settings.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def open_client(workers: int | None, scheduler: str | None,
+                cluster_config: dict[str, Any] | None = None) -> tuple[Any, int]:
     """A Dask client on ``scheduler`` or on a new local cluster of ``workers`` processes
-    (one thread each: the kernel is single-threaded); returns it and the worker count.
+    (one thread each: the kernel is single-threaded) with the Dask settings ``cluster_config``
+    (default :data:`LOCAL_CLUSTER_CONFIG`); returns it and the worker count.
 
     Raises
     ------
@@ -243,9 +282,12 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Any, int]:
             client.close()
             raise ParameterError(f"argument --scheduler: {scheduler} has no worker after 30 s") from None
         return client, len(client.scheduler_info(n_workers=-1)["workers"])
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
-    return Client(cluster), int(workers)
+    import dask
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG if cluster_config is None else cluster_config):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), int(workers)
 
 
 def warm_worker(gains: bool = True) -> float:
@@ -297,7 +339,7 @@ def run_campaign(spec: CampaignSpec, out: Path, client: Any, workers: int, sched
     from distributed import as_completed
 
     prepare_directory(spec, out)
-    pending = pending_ranges(spec, _covered(out / "chunks"))
+    pending = pending_ranges(spec, _covered(out / "chunks"), workers)
     total = spec.cases
     done = total - sum(stop - start for start, stop in pending)
     started = time.perf_counter()
