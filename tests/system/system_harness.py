@@ -332,6 +332,18 @@ def wait_until(predicate: Callable[[], bool], timeout_s: float, what: str,
         time.sleep(0.01)
 
 
+def wait_for_step(samples: Sequence[Any], step: int, what: str, processes: Processes | None = None,
+                  timeout_s: float = 10.0) -> None:
+    """Wait until a recorded sample of ``step`` is in ``samples`` (a probe's ``record`` list).
+
+    After the plant's ``finished`` on /diagnostics, not before it: the two are separate writers,
+    and a probe whose process was short of CPU gets a writer's samples resent after its next
+    heartbeat, the later ones held back until then (tools/observer.py; seen: 1431 of 2001
+    states when ``finished`` arrived). In-order delivery: once ``step`` is in, so are the
+    earlier ones."""
+    wait_until(lambda: any(m.step == step for m in samples), timeout_s, what, processes)
+
+
 def write_params_files(directory: Path, scenario: Any, plant: dict[str, Any] | None = None,
                        controller: dict[str, Any] | None = None,
                        actuator: dict[str, Any] | None = None) -> dict[str, Path]:

@@ -43,7 +43,14 @@ from edt_tether.nodes.common import (
 )
 from edt_tether.scenario import Scenario, build
 from rosgraph_msgs.msg import Clock
-from system_harness import START_TIMEOUT_S, RosProbe, RosTestBed, wait_until, write_params_files
+from system_harness import (
+    START_TIMEOUT_S,
+    RosProbe,
+    RosTestBed,
+    wait_for_step,
+    wait_until,
+    write_params_files,
+)
 
 INJECTOR = "inject_node"
 IN_TOPIC = "/test/inject_in"
@@ -305,6 +312,7 @@ def test_realtime_loop_with_10_percent_of_the_commands_dropped_converges(ros) ->
     assert applied[-1].rejected_command_count == 0
     wait_until(lambda: diagnostics.get("plant_node", {}).get("phase") == "finished", WAIT_S,
                "the plant's phase 'finished'", ros.processes)
+    wait_for_step(states, final_step, f"the probe's state {final_step}", ros.processes)
     # Each dropped command is a period the plant integrated with the previous value.
     assert int(diagnostics["plant_node"]["late_steps"]) >= dropped
     final = states[-1]

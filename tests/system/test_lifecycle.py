@@ -25,7 +25,14 @@ from edt_tether.tools import launcher
 from edt_tether.tools.launcher import run_launch
 from lifecycle_msgs.srv import ChangeState, GetState
 from rclpy.qos import QoSProfile
-from system_harness import START_TIMEOUT_S, TAG_VARIABLE, bring_up, wait_until, write_params_files
+from system_harness import (
+    START_TIMEOUT_S,
+    TAG_VARIABLE,
+    bring_up,
+    wait_for_step,
+    wait_until,
+    write_params_files,
+)
 
 SHORT = Scenario(duration_s=3000.0, maneuver_time_s=2000.0)
 CONFIGURE, ACTIVATE, DEACTIVATE = 1, 3, 4
@@ -69,6 +76,7 @@ def test_managed_nodes_wait_unconfigured_then_run_when_activated(ros) -> None:
         launcher.NODE_NAMES, "active")
     wait_until(lambda: diagnostics.get("plant_node", {}).get("phase") == "finished", START_TIMEOUT_S,
                "the end of the run", ros.processes)
+    wait_for_step(states, 300, "the probe's state 300", ros.processes)
     offline = simulate(SHORT)
     ordered = sorted(states, key=lambda m: m.step)
     ros_states = np.array([(m.x_m, m.x_dot_m_s, m.y_m, m.y_dot_m_s) for m in ordered])
@@ -124,6 +132,7 @@ def test_deactivated_plant_pauses_and_resumes_on_the_offline_trajectory(ros) -> 
     assert _change(probe, "plant_node", ACTIVATE)
     wait_until(lambda: diagnostics.get("plant_node", {}).get("phase") == "finished", START_TIMEOUT_S,
                "the end of the resumed run", ros.processes)
+    wait_for_step(states, 2000, "the probe's state 2000", ros.processes)
     offline = simulate(scenario)
     by_step = {m.step: (m.x_m, m.x_dot_m_s, m.y_m, m.y_dot_m_s) for m in states}
     assert sorted(by_step) == list(range(2001))

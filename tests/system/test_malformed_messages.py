@@ -26,7 +26,7 @@ from edt_tether.nodes.common import (
 from edt_tether.scenario import Scenario
 from edt_tether.simulation import simulate
 from rcl_interfaces.msg import ParameterType
-from system_harness import START_TIMEOUT_S, start_loop, wait_until
+from system_harness import START_TIMEOUT_S, start_loop, wait_for_step, wait_until
 
 PERIOD_S = 10.0
 #: A 1,101-step maneuver (fl, 10 -> 50 ohm in 10,000 s, 1,000 s settle).
@@ -136,6 +136,7 @@ def test_loop_survives_malformed_messages_and_keeps_the_offline_trajectory(ros, 
                f"the rejection counters {expected} on /diagnostics", ros.processes)
     wait_until(lambda: loop.diagnostics["plant_node"].get("phase") == "finished", 10.0,
                "the plant's phase 'finished' on /diagnostics", ros.processes)
+    wait_for_step(loop.states, final_step, f"the probe's state {final_step}", ros.processes)
 
     states = real(loop.states)
     assert [m.step for m in states] == list(range(final_step + 1))
