@@ -125,10 +125,14 @@ def test_deactivated_plant_pauses_and_resumes_on_the_offline_trajectory(ros) -> 
     wait_until(lambda: len(states) >= 50, START_TIMEOUT_S, "50 states", ros.processes)
     assert _change(probe, "plant_node", DEACTIVATE)
     wait_until(lambda: diagnostics["plant_node"]["phase"] in ("paused", "finished"), 10.0, "the pause")
-    paused_at = len(states)
+    # the plant's own newest step: the probe's samples can lag behind it (resent after a heartbeat)
+    paused_at = int(diagnostics["plant_node"]["step"])
+    wait_for_step(states, paused_at, f"the probe's state {paused_at}", ros.processes)
     time.sleep(1.0)
-    assert len(states) <= paused_at + 1  # at most the state of the answer already in flight
-    assert 0 < len(states) < 2001, "the run ended before the pause: make it longer"
+    newest = max(m.step for m in states)
+    assert newest <= paused_at + 1  # at most the state of the answer already in flight
+    assert int(diagnostics["plant_node"]["step"]) <= paused_at + 1
+    assert 0 < newest < 2000, "the run ended before the pause: make it longer"
     assert _change(probe, "plant_node", ACTIVATE)
     wait_until(lambda: diagnostics.get("plant_node", {}).get("phase") == "finished", START_TIMEOUT_S,
                "the end of the resumed run", ros.processes)
