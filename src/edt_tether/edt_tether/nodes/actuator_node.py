@@ -54,10 +54,10 @@ from edt_tether.nodes.common import (
     LOOP_PUB_QOS,
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
+    FieldCheck,
     ManagedNode,
     StepSequence,
     Verdict,
-    bad_fields,
     run_node,
     stamp_matches,
     to_stamp,
@@ -78,6 +78,7 @@ SCENARIO_FIELDS = ("actuator", "potentiometer", "from_res_u_ohm", "control_perio
 _MODES = (ResistanceCommand.MODE_HOLD, ResistanceCommand.MODE_LINEAR,
           ResistanceCommand.MODE_FEEDBACK_LINEARIZATION, ResistanceCommand.MODE_HYBRID_LINEAR)
 _COMMAND_FLOATS = ("res_u_ohm", "x_ref_m", "x_ref_dot_m_s")
+_COMMAND_CHECK = FieldCheck(_COMMAND_FLOATS, ("res_u_ohm",))
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("actuator", str, "ideal: range [0, inf), no lag, rate limit or quantization (the "
@@ -138,6 +139,7 @@ class ActuatorNode(ManagedNode):
         self._fault = ActuatorState.FAULT_NONE
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self.diagnostics.set(watchdog_active=False)
+        self._state_msg = ActuatorState()
         self._state_pub = self.loop_writer = self.managed_publisher(ActuatorState, ACTUATOR_STATE_TOPIC,
                                                                     LOOP_PUB_QOS)
         # the first answer waits for the loop's next node (the plant) only: observers never delay it
@@ -190,7 +192,7 @@ class ActuatorNode(ManagedNode):
 
     def _invalid_command(self, msg: ResistanceCommand) -> str | None:
         """Why the fields of ``msg`` make it malformed; None if they do not."""
-        reason = bad_fields(msg, _COMMAND_FLOATS, non_negative=("res_u_ohm",))
+        reason = _COMMAND_CHECK(msg)
         if reason is None and msg.res_u_ohm > self.params.values["max_command_ohm"]:
             reason = f"res_u_ohm = {msg.res_u_ohm!r} is above max_command_ohm"
         if reason is None and msg.mode not in _MODES:
@@ -226,13 +228,14 @@ class ActuatorNode(ManagedNode):
     def _publish(self, step: int, header: Any, commanded_ohm: float, out: ActuatorOutput,
                  fault: int) -> None:
         """ActuatorState ``step`` (``header`` copied) with the update's ``out``; diagnostics follow."""
-        state = ActuatorState(res_u_commanded_ohm=commanded_ohm, res_u_applied_ohm=out.res_u_applied_ohm,
-                              range_limited=out.range_limited, rate_limited=out.rate_limited,
-                              step=step, fault=fault, rejected_command_count=self._rejected)
+        state = self._state_msg  # one object, refilled: publish copies it (plant_node._publish_state)
+        state.res_u_commanded_ohm, state.res_u_applied_ohm = commanded_ohm, out.res_u_applied_ohm
+        state.range_limited, state.rate_limited = out.range_limited, out.rate_limited
+        state.step, state.fault, state.rejected_command_count = step, fault, self._rejected
         state.header = header
         self._state_pub.publish(state)
         self._updated_step = step
-        self.diagnostics.set(step=step, applied_ohm=out.res_u_applied_ohm,
+        self.diagnostics.put(step=step, applied_ohm=out.res_u_applied_ohm,
                              infeasible_commands=self._pot.infeasible_count,
                              range_limited_steps=self._pot.range_limited_count,
                              rate_limited_steps=self._pot.rate_limited_count,

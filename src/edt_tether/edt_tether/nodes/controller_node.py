@@ -82,9 +82,9 @@ from edt_tether.nodes.common import (
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
+    FieldCheck,
     ManagedNode,
     StepSequence,
-    bad_fields,
     run_node,
     stamp_matches,
 )
@@ -119,6 +119,7 @@ POSITION_LIMIT_M = 1.0e7
 _STATE_FLOATS = ("x_m", "y_m", "x_dot_m_s", "y_dot_m_s", "tension_n", "current_a", "emf_v",
                  "alpha_rad", "radius_of_curvature_m", "res_total_ohm", "res_u_ohm")
 _STATE_NON_NEGATIVE = ("tension_n", "alpha_rad", "radius_of_curvature_m", "res_total_ohm", "res_u_ohm")
+_STATE_CHECK = FieldCheck(_STATE_FLOATS, _STATE_NON_NEGATIVE)
 _STATUSES = (TetherState.STATUS_OK, TetherState.STATUS_NEAR_STRAIGHT,
              TetherState.STATUS_NEAR_ZERO_CURRENT, TetherState.STATUS_FAULT)
 _STATUS_NAMES = {TetherState.STATUS_NEAR_STRAIGHT: "NEAR_STRAIGHT",
@@ -236,6 +237,7 @@ class ControllerNode(ManagedNode):
         self._x_error_abs_max_m = 0.0
         self.diagnostics.set(holding=False, actuator_following=True)
 
+        self._command_msg = ResistanceCommand()
         self._command_pub = self.loop_writer = self.managed_publisher(
             ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
         # the first answer waits for the loop's next node (the actuator) only: observers never delay it
@@ -338,7 +340,7 @@ class ControllerNode(ManagedNode):
                              target_y_m=law.target.y_m, maneuver_start_s=law.start_time_s)
 
     def _valid_state(self, msg: TetherState) -> str | None:
-        reason = bad_fields(msg, _STATE_FLOATS, _STATE_NON_NEGATIVE)
+        reason = _STATE_CHECK(msg)
         if reason is None and max(abs(msg.x_m), abs(msg.y_m)) > POSITION_LIMIT_M:
             reason = f"position ({msg.x_m!r}, {msg.y_m!r}) m is beyond {POSITION_LIMIT_M:g} m"
         if reason is None and msg.status not in _STATUSES:
@@ -402,8 +404,9 @@ class ControllerNode(ManagedNode):
     def _command(self, time_s: float, msg: TetherState, res_u_ohm: float, mode: int, x_ref_m: float,
                  x_ref_dot_m_s: float) -> None:
         """Publish the command answering state ``msg``; remember it; the per-step diagnostics values."""
-        command = ResistanceCommand(res_u_ohm=res_u_ohm, mode=mode, x_ref_m=x_ref_m,
-                                    x_ref_dot_m_s=x_ref_dot_m_s, step=msg.step)
+        command = self._command_msg  # one object, refilled: publish copies it (plant_node._publish_state)
+        command.res_u_ohm, command.mode, command.step = res_u_ohm, mode, msg.step
+        command.x_ref_m, command.x_ref_dot_m_s = x_ref_m, x_ref_dot_m_s
         command.header = msg.header
         self._command_pub.publish(command)
         self._last_res_u_ohm = res_u_ohm
@@ -414,7 +417,7 @@ class ControllerNode(ManagedNode):
         if abs(x_error_m) > self._x_error_abs_max_m:
             self._x_error_abs_max_m = abs(x_error_m)
         switch = getattr(self._law.controller, "switch_time_s", None)
-        self.diagnostics.set(last_step=msg.step, hybrid_switch_time_s=switch, x_error_m=x_error_m,
+        self.diagnostics.put(last_step=msg.step, hybrid_switch_time_s=switch, x_error_m=x_error_m,
                              x_error_abs_max_m=self._x_error_abs_max_m)
         if self._goal is not None:
             self._track_goal(time_s, msg, x_ref_m)

@@ -62,11 +62,11 @@ from edt_tether.nodes.common import (
     LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
+    FieldCheck,
     ManagedNode,
-    bad_fields,
     run_node,
+    set_stamp,
     stamp_matches,
-    to_stamp,
 )
 from edt_tether.nodes.params import (
     DIAGNOSTICS_SPEC,
@@ -90,6 +90,10 @@ SCENARIO_FIELDS = ("from_res_u_ohm", "quadrant", "initial_offset_m", "control_pe
 MODES = ("lockstep", "realtime")
 #: The plan keys the plant has as parameters (compared with a run plan's).
 PLANT_PLAN_KEYS = ("from_res_u_ohm", "quadrant", "tether")
+#: An ActuatorState's commanded value is only reported (finite, >= 0); its applied value is
+#: integrated, so it is bounded too (``max_applied_res_u_ohm``).
+_COMMANDED_CHECK = FieldCheck(("res_u_commanded_ohm",), ("res_u_commanded_ohm",))
+_APPLIED_CHECK = FieldCheck(("res_u_applied_ohm",), ("res_u_applied_ohm",))
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("mode", str, "lockstep: advance one period per actuator state of the current step; "
@@ -156,6 +160,9 @@ class PlantNode(ManagedNode):
         # warm start sees exactly the calls simulate() makes.
         self._probe = TetherModel(scenario.tether)
         self._max_tension_n = scenario.tether.max_tension_n
+        self._read_status_limits(values)
+        self._state_msg = TetherState()
+        self._state_msg.header.frame_id = "orbital"
         self._res_i = model.inherent_resistance_ohm
         self._period = scenario.control_period_s
         self._final_step = int(round(scenario.duration_s / scenario.control_period_s))
@@ -230,7 +237,13 @@ class PlantNode(ManagedNode):
         rate = values["viewer_max_rate_hz"]
         return VIEWER_DEFAULT_RATE_HZ[values["mode"]] if rate < 0.0 else rate
 
+    def _read_status_limits(self, values: dict[str, Any]) -> None:
+        """The NEAR_STRAIGHT tension (N) and NEAR_ZERO_CURRENT current (A) of the published status."""
+        self._near_straight_n = values["near_straight_tension_ratio"] * self._max_tension_n
+        self._near_zero_current_a = values["near_zero_current_a"]
+
     def _apply(self, changes: dict[str, Any], values: dict[str, Any]) -> None:
+        self._read_status_limits(values)
         if "viewer_max_rate_hz" in changes:
             self._viewer = ViewerThrottle(self._viewer_rate_hz(values))
         if "real_time_factor" in changes:
@@ -245,23 +258,31 @@ class PlantNode(ManagedNode):
                 and self.count_subscribers(RESISTANCE_COMMAND_TOPIC) >= 1)
 
     def _publish_state(self) -> None:
+        """TetherState of the current step. One message object is reused: ``publish`` copies it
+        into the DDS sample, and building a TetherState (every field set to its default by its
+        checked setters, a new Header and Time) cost more than its publish measured (18 us
+        against 2 us for the fields set here; benchmarks/bench_dds_lockstep.py)."""
         time_s = self._step * self._period
         x, x_dot, y, y_dot = self._plant.state
-        msg = TetherState(x_m=x, y_m=y, x_dot_m_s=x_dot, y_dot_m_s=y_dot, step=self._step,
-                          res_u_ohm=self._applied_ohm, res_total_ohm=self._applied_ohm + self._res_i)
-        msg.header.stamp = to_stamp(time_s)
-        msg.header.frame_id = "orbital"
+        msg = self._state_msg
+        msg.x_m, msg.y_m, msg.x_dot_m_s, msg.y_dot_m_s, msg.step = x, y, x_dot, y_dot, self._step
+        msg.res_u_ohm = self._applied_ohm
+        msg.res_total_ohm = res_total = self._applied_ohm + self._res_i
+        set_stamp(msg.header.stamp, time_s)
         try:
-            ev = self._probe.evaluate(x, y, x_dot, y_dot, msg.res_total_ohm)
+            ev = self._probe.evaluate(x, y, x_dot, y_dot, res_total)
         except TetherModelError as error:
+            msg.tension_n = msg.current_a = msg.emf_v = msg.alpha_rad = msg.radius_of_curvature_m = 0.0
             msg.status, msg.status_message = TetherState.STATUS_FAULT, f"{type(error).__name__}: {error}"
         else:
             msg.tension_n, msg.current_a, msg.emf_v = ev.tension_n, ev.current_a, ev.emf_v
             msg.alpha_rad, msg.radius_of_curvature_m = ev.alpha_rad, ev.radius_m
-            if ev.tension_n > self.params.values["near_straight_tension_ratio"] * self._max_tension_n:
+            if ev.tension_n > self._near_straight_n:
                 msg.status, msg.status_message = TetherState.STATUS_NEAR_STRAIGHT, "tension near yield"
-            elif abs(ev.current_a) < self.params.values["near_zero_current_a"]:
+            elif abs(ev.current_a) < self._near_zero_current_a:
                 msg.status, msg.status_message = TetherState.STATUS_NEAR_ZERO_CURRENT, "current near zero"
+            elif msg.status != TetherState.STATUS_OK:
+                msg.status, msg.status_message = TetherState.STATUS_OK, ""
         self._publish_clock(msg.header.stamp)
         self._state_pub.publish(msg)
         edge = self._step in (0, self._final_step)
@@ -304,10 +325,8 @@ class PlantNode(ManagedNode):
             self._pending_clock = None
 
     def _on_actuator_state(self, msg: ActuatorState) -> None:
-        # the command is only reported (finite, >= 0); the applied value is integrated: bounded too
-        reason = (bad_fields(msg, ("res_u_commanded_ohm",), non_negative=("res_u_commanded_ohm",))
-                  or bad_fields(msg, ("res_u_applied_ohm",), non_negative=("res_u_applied_ohm",),
-                                limit=self.params.values["max_applied_res_u_ohm"]))
+        reason = (_COMMANDED_CHECK(msg)
+                  or _APPLIED_CHECK(msg, self.params.values["max_applied_res_u_ohm"]))
         if reason is None and not stamp_matches(msg.header.stamp, msg.step * self._period):
             reason = f"stamp does not match step {msg.step}"
         if reason is not None:
