@@ -27,9 +27,11 @@
   :func:`run_launch`, whose observer takes every message of the three topics (the launcher's
   record of the run). That is a fourth process and a second reliable reader behind every
   publish: instrumentation the relay does not have, so it is compared with relay + extras too.
-Runs are interleaved (relay, relay + extras, alone, edt launch, repeated), each kind on its
-own ROS_DOMAIN_ID; the best of each counts. Targets (issue 3): lockstep >= 70 % of the relay
-rate and >= 500 steps/s. Exit status 1 if a target is missed.
+Runs are interleaved (relay and alone next to each other in alternating order, then relay +
+extras and edt launch, repeated), each kind on its own ROS_DOMAIN_ID; the best of each is
+printed, and the ratio target takes the median of the per-repeat ratios alone / relay.
+Targets (issue 3): lockstep >= 70 % of the relay rate and >= 500 steps/s; issue 12: median
+per-repeat ratio >= 90 %. Exit status 1 if a target is missed.
 
 Why the ratio target is on the nodes alone: the issue's baseline is "three processes passing a
 message in a ring"; the like-for-like loop is the same three processes doing the control work.
@@ -250,14 +252,44 @@ def _rates(rates: list[float]) -> str:
 
 # ------------------------------------------------------------------------------ lockstep
 
+def thread_cpu_ns(pid: int) -> dict[int, int]:
+    """CPU time (ns) so far of each thread of process ``pid`` (``/proc/PID/task/TID/schedstat``,
+    ns resolution); {} where /proc does not have it."""
+    times = {}
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return times
+    for tid in tids:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/schedstat", encoding="ascii") as handle:
+                times[int(tid)] = int(handle.read().split()[0])
+        except (OSError, ValueError, IndexError):
+            continue
+    return times
+
+
+def cpu_per_step_us(first: tuple[int, dict[int, int]], last: tuple[int, dict[int, int]],
+                    pid: int) -> tuple[float, float] | None:
+    """(main thread, other threads) CPU in us per step of process ``pid`` between two
+    ``(step, thread_cpu_ns(pid))`` samples; None without steps or /proc times between them."""
+    steps = last[0] - first[0]
+    if steps <= 0 or pid not in last[1]:
+        return None
+    main = last[1][pid] - first[1].get(pid, 0)
+    other = sum(ns - first[1].get(tid, 0) for tid, ns in last[1].items() if tid != pid)
+    return main / steps / 1e3, other / steps / 1e3
+
+
 def _final_gap_m(final_state: tuple[float, ...], offline: tuple[float, ...]) -> float:
     """Largest |x - x_offline|, |y - y_offline| (m) of two states (x, x_dot, y, y_dot)."""
     return max(abs(final_state[0] - offline[0]), abs(final_state[2] - offline[2]))
 
 
-def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> tuple[float, float]:
+def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]
+                       ) -> tuple[float, float, dict[str, tuple[float, float]]]:
     """Control steps per second of the three nodes alone (autostart, no observer) on Fig. 8:
-    ``(closed loop, from state 0)``.
+    ``(closed loop, from state 0, CPU per step)``.
 
     Started as ``edt launch`` starts them, with nobody on the loop topics: the rates and the end
     state are the plant's own, from its final /diagnostics. Closed loop (the targets):
@@ -266,8 +298,11 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     publishing state 0, so it also holds the first round trip, which waits for the controller's
     and the actuator's join gates (``join_settle_s``, 0.2 s each) and the first deliveries on
     new links. The only other reader is this process's, on /diagnostics (a few messages per
-    run). ``(0, 0)`` for a run that did not end at the last step with the offline final state
-    (within POSITION_TOLERANCE_M).
+    run). ``(0, 0, {})`` for a run that did not end at the last step with the offline final state
+    (within POSITION_TOLERANCE_M). CPU per step: node name -> (main thread, other threads) in
+    us, from /proc between the plant's first and last heartbeat while it was stepping (~1 Hz),
+    so start-up and the end are not in it: a measure of the nodes' own work that moves less
+    with the machine's load than the rate does.
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -287,12 +322,17 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     final_step = int(round(scenario.duration_s / scenario.control_period_s))
     plant: dict[str, str] = {}
     errors: list[str] = []
+    #: (step, per-process thread CPU) at the first and the latest heartbeat of a running plant
+    samples: list[tuple[int, dict[str, dict[int, int]]]] = []
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
             if status.name == "plant_node":
                 plant.clear()
                 plant.update((kv.key, kv.value) for kv in status.values)
+                if plant.get("phase") == "running" and int(plant.get("step", 0)) > 0:
+                    sample = (int(plant["step"]), {p.name: thread_cpu_ns(p.popen.pid) for p in processes})
+                    samples[min(len(samples), 1):] = [sample]
             if status.level == DiagnosticStatus.ERROR:
                 errors.append(f"{status.name}: {status.message}")
 
@@ -319,13 +359,20 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...])
     if plant.get("phase") != "finished" or int(plant.get("step", -1)) != final_step:
         print(f"  lockstep alone incomplete: plant at step {plant.get('step')} of {final_step}, phase "
               f"{plant.get('phase')!r}, errors {errors}", file=sys.stderr)
-        return 0.0, 0.0
+        return 0.0, 0.0, {}
     final_state = tuple(float(plant[f"final_{key}"]) for key in ("x_m", "x_dot_m_s", "y_m", "y_dot_m_s"))
     gap_m = _final_gap_m(final_state, offline)
     if gap_m > POSITION_TOLERANCE_M:
         print(f"  lockstep alone ended {gap_m:.3g} m from the offline final state", file=sys.stderr)
-        return 0.0, 0.0
-    return float(plant["closed_loop_steps_per_s"]), (final_step + 1) / float(plant["wall_time_s"])
+        return 0.0, 0.0, {}
+    cpu = {}
+    if len(samples) == 2:
+        for process in processes:
+            per_step = cpu_per_step_us((samples[0][0], samples[0][1][process.name]),
+                                       (samples[1][0], samples[1][1][process.name]), process.popen.pid)
+            if per_step is not None:
+                cpu[process.name] = per_step
+    return float(plant["closed_loop_steps_per_s"]), (final_step + 1) / float(plant["wall_time_s"]), cpu
 
 
 def run_lockstep_observed(log_dir: str, domain_id: int, offline: tuple[float, ...]) -> float:
@@ -378,15 +425,26 @@ def main() -> int:
     offline = simulate(Scenario()).states[-1]
     runs: dict[str, list[float]] = {"relay": [], "extras": [], "alone": [], "alone from state 0": [],
                                     "observed": []}
+    node_cpu: dict[str, list[tuple[float, float]]] = {}
     with tempfile.TemporaryDirectory(prefix="bench_dds_") as log_dir:
         # Interleaved, so that a load change on the shared machine hits every kind of run alike.
+        # The relay and the nodes-alone run whose ratio is taken run next to each other, in
+        # alternating order (relay first in even repeats): the load drifts within seconds here,
+        # and a ratio of two runs ~10 s apart with the extras run between them mostly measured
+        # the drift (one invocation: 125.7 / 76.1 / 69.9 / 59.4 / 131.6 %).
         for repeat in range(args.repeats):
-            runs["relay"].append(run_relay(args.relay_steps, log_dir, args.domain_id))
+            pair = ("relay", "alone") if repeat % 2 == 0 else ("alone", "relay")
+            for kind in pair:
+                if kind == "relay":
+                    runs["relay"].append(run_relay(args.relay_steps, log_dir, args.domain_id))
+                    continue
+                closed_loop, from_state_0, cpu = run_lockstep_alone(str(Path(log_dir) / f"alone{repeat}"),
+                                                                    args.domain_id + 1, offline)
+                for name, per_step in cpu.items():
+                    node_cpu.setdefault(name, []).append(per_step)
+                runs["alone"].append(closed_loop)
+                runs["alone from state 0"].append(from_state_0)
             runs["extras"].append(run_relay(args.relay_steps, log_dir, args.domain_id, extras=True))
-            closed_loop, from_state_0 = run_lockstep_alone(str(Path(log_dir) / f"alone{repeat}"),
-                                                           args.domain_id + 1, offline)
-            runs["alone"].append(closed_loop)
-            runs["alone from state 0"].append(from_state_0)
             runs["observed"].append(run_lockstep_observed(str(Path(log_dir) / f"observed{repeat}"),
                                                           args.domain_id + 2, offline))
     relay, extras, alone, alone_from_0, observed = (max(rates) for rates in runs.values())
@@ -405,6 +463,11 @@ def main() -> int:
     median_ratio = statistics.median(ratios) if ratios else 0.0
     print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %; "
           f"median {median_ratio:.1f} % (issue 12 target: >= 90 %)")
+    if node_cpu:
+        medians = {name: (statistics.median(m for m, _ in values), statistics.median(o for _, o in values))
+                   for name, values in node_cpu.items()}
+        print("  nodes alone, CPU per step (median of the repeats; main thread + Fast DDS threads): "
+              + ", ".join(f"{name} {main:.0f} + {other:.0f} us" for name, (main, other) in medians.items()))
     print(f"  bound: {BOUND}")
     checks = {"every lockstep run complete and at the offline final state":
               min(runs["alone"] + runs["observed"]) > 0.0,
