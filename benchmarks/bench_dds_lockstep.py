@@ -64,6 +64,43 @@ Everything pinned to one core (``taskset -c 1``): relay 2005/2301, nodes alone 1
 (70-73 %). The machine is shared: other jobs change every rate here by up to 2x between runs
 (the relay is the most sensitive), so compare rates of the same invocation only.
 
+Where a node's main-thread time goes (2026-12-19, load average 4-10 from other sessions, so
+every figure is ~1.5-2x a quiet machine's; each main loop wrapped with thread-CPU timers around
+``spin_once``, the subscription callbacks, ``Publisher.publish`` and ``tick``): per step the
+relay hop spends ~85 us in ``spin_once`` outside its callback (wake-up, take, the conversion
+of the sample into a Python message: ``deserialize_message`` of a TetherState alone takes
+23 us) and ~75 in its callback, ~57 of them in ``publish``. The nodes: ~105-125 us outside
+the callbacks, callbacks plant ~170-190 (publish ~80, /clock included), controller ~150
+(~80), actuator ~115 (~70), ticks plant ~15, controller ~10, actuator ~30 (its watchdog reads
+the sim clock: rclpy's ``Clock.now()``). What the nodes do beyond the relay is mostly Python:
+the plant's RK4 period (32 us quiet, 8 arc solves) and the published quantities' arc solve
+(4 us), the controller's Eq. (33) law (13 us), the checks, the messages and the diagnostics.
+
+Changed for issue 12 (decided by measurement): the three per-step messages are one reused
+object each (a TetherState built with its keyword arguments took 18 us against 2 us for
+setting the fields that change), the incoming field checks run through
+``nodes.common.FieldCheck`` (the same refusals and reasons as ``bad_fields``, the common case
+in a few C calls: 10 -> ~2 us for a TetherState) and the per-step diagnostics values are
+stored without comparing each first. Measured in one process with the old code alternated in
+100-step blocks (both versions' nodes side by side, callbacks called directly, publish without
+readers; the only A/B that held still on this machine): callbacks + ticks per step, median of
+the blocks, 241 -> 220, 290 -> 243 and 321 -> 288 us in three invocations (-10 to -16 %).
+Not done, with the measurement behind it:
+- numba for the plant's RK4 and the law (``batch.compiled_kernels``, bit-identical to the
+  interpreted kernels): the compiled ``rk4_advance`` call takes 8 us against 32 us (the
+  NamedTuple and tuple boxing dominate), i.e. 0.14 s of plant CPU over Fig. 8's 6,000 steps;
+  importing numba alone takes 0.9-1.3 s of CPU in the plant (plus loading the cached kernels)
+  at start-up, which would put ``edt launch`` startup_s (1.4 s, target 2 s) over its target,
+  and in a background thread it would take the GIL from the loop's first second instead. Pays
+  only beyond ~50,000 steps.
+- raw (serialized) loop subscriptions and publishes with a struct codec of the three types:
+  ``publish(bytes)`` 3.1 us against 10.6 for the message (no reader), a struct decode ~0.3 us
+  against ~23 for rclpy's conversion: ~80 us a step over the three nodes, the largest item
+  left. Not done: it replaces rosidl's conversion with a hand-written CDR codec in the three
+  node files.
+- callgrind instruction counts: valgrind 3.19 ends a Python process that imported rclpy without
+  writing its profile here; the in-process alternation above stands in for them.
+
 Run: .venv/bin/python benchmarks/bench_dds_lockstep.py [--repeats N] [--relay-steps N] [--domain-id N]
 """
 
