@@ -6,7 +6,7 @@ import math
 from types import SimpleNamespace
 
 import pytest
-from edt_tether.nodes.common import FieldCheck, bad_fields
+from edt_tether.protocol.checks import FieldCheck, bad_fields
 from hypothesis import given
 from hypothesis import strategies as st
 
