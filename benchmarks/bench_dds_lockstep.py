@@ -79,7 +79,7 @@ the plant's RK4 period (32 us quiet, 8 arc solves) and the published quantities'
 Changed for issue 12 (decided by measurement): the three per-step messages are one reused
 object each (a TetherState built with its keyword arguments took 18 us against 2 us for
 setting the fields that change), the incoming field checks run through
-``nodes.common.FieldCheck`` (the same refusals and reasons as ``bad_fields``, the common case
+``protocol.checks.FieldCheck`` (the same refusals and reasons as ``bad_fields``, the common case
 in a few C calls: 10 -> ~2 us for a TetherState) and the per-step diagnostics values are
 stored without comparing each first. Measured in one process with the old code alternated in
 100-step blocks (both versions' nodes side by side, callbacks called directly, publish without
