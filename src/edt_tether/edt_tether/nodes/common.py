@@ -79,7 +79,13 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     status_name,
 )
 from edt_tether.nodes.params import ConfigError, wildcard_defaults_text
-from edt_tether.protocol.checks import STAMP_TOLERANCE_NS, bad_fields, stamp_matches, stamp_ns  # noqa: F401
+from edt_tether.protocol.checks import (  # noqa: F401 - re-exported for the nodes
+    STAMP_TOLERANCE_NS,
+    FieldCheck,
+    bad_fields,
+    stamp_matches,
+    stamp_ns,
+)
 from edt_tether.protocol.join import JoinGate  # noqa: F401 - re-exported for the nodes and tests
 from edt_tether.protocol.sequencing import StepSequence, Verdict  # noqa: F401
 from edt_tether.protocol.status import NodeStatus
@@ -109,6 +115,11 @@ def to_stamp(time_s: float) -> Time:
     """Sim time (s, >= 0) as a builtin_interfaces/Time, rounded to the nanosecond."""
     total_ns = round(time_s * 1e9)
     return Time(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
+
+
+def set_stamp(stamp: Time, time_s: float) -> None:
+    """Write the sim time ``time_s`` (s, >= 0) into ``stamp`` in place, as :func:`to_stamp` rounds it."""
+    stamp.sec, stamp.nanosec = divmod(round(time_s * 1e9), 1_000_000_000)
 
 
 class Diagnostics(NodeStatus):

@@ -52,6 +52,12 @@ class NodeStatus:
                 self.values[key] = value
                 self._changed = True
 
+    def put(self, **values: Any) -> None:
+        """Set per-step values (a step index that changes every call): as :meth:`set`, without
+        comparing each with its old value first (they have changed; the publication is the same)."""
+        self.values.update(values)
+        self._changed = True
+
     def status(self, level: bytes, message: str) -> None:
         """Set the status; an error is published immediately."""
         self.level, self.message = level, message
