@@ -7,7 +7,9 @@
 - :mod:`~edt_tether.protocol.goals`: Maneuver goal acceptance, feedback values and verdict;
 - :mod:`~edt_tether.protocol.checks`: the field and stamp checks of incoming messages;
 - :mod:`~edt_tether.protocol.status`: the bookkeeping behind a node's /diagnostics;
-- :mod:`~edt_tether.protocol.transitions`: lifecycle transition availability.
+- :mod:`~edt_tether.protocol.transitions`: lifecycle transition availability;
+- :mod:`~edt_tether.protocol.supervision`: edt launch's supervision policy (exits, respawns,
+  stalls, scheduled kills).
 
 The closed-loop step itself (its phases, shared with ``simulate()``) is :mod:`edt_tether.loop`.
 """

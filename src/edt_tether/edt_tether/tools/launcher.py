@@ -1,7 +1,7 @@
 """`edt launch`: the three nodes as separate processes, one scenario, one summary.
 
-By concern (this module keeps the run's sequence, its supervision and the CLI, and re-exports
-the names of the others):
+By concern (this module keeps the run's sequence, acts on the supervision verdicts and has the
+CLI, and re-exports the names of the others):
 
 - :mod:`~edt_tether.tools.scenario_files`: scenario files and their ``launch:`` mapping;
 - :mod:`~edt_tether.tools.node_params`: scenario -> node parameters, checked with the nodes'
@@ -12,7 +12,9 @@ the names of the others):
   activate);
 - :mod:`~edt_tether.tools.observer`: the observer node, the recorder, the result rebuilt from
   the samples;
-- :mod:`edt_tether.plan`: the run plan handed to the nodes.
+- :mod:`edt_tether.plan`: the run plan handed to the nodes;
+- :mod:`edt_tether.protocol.supervision`: the supervision policy (ROS-free): what a node's
+  exit means (respawn or stop, and why), when the loop has stalled, when a kill is due.
 
 Sequence of :func:`run_launch`:
 
@@ -78,14 +80,17 @@ from edt_tether.contract import (
     normalize_namespace,
 )
 from edt_tether.model.errors import ParameterError
+from edt_tether.protocol.supervision import (  # noqa: F401 - STALL_S, RESPAWN_GRACE_S: importable here
+    RESPAWN_GRACE_S,
+    STALL_S,
+    Action,
+    KillSchedule,
+    Supervisor,
+    stall_timeout_s,
+)
 from edt_tether.scenario import Scenario, ScenarioSetup, build
 from edt_tether.simulation import SimulationResult
-from edt_tether.tools.faults import (
-    POLICIES,
-    RESPAWNABLE,
-    LaunchPlan,
-    parse_kill,
-)
+from edt_tether.tools.faults import POLICIES, LaunchPlan, parse_kill
 from edt_tether.tools.lifecycle import BringUp, BringUpError, LifecycleClients
 
 # The launcher by concern (issue 12); their names stay importable from here.
@@ -99,11 +104,13 @@ from edt_tether.tools.node_params import (  # noqa: F401
     write_params_files,
 )
 from edt_tether.tools.observer import (  # noqa: F401
+    WRITER_REPORTS,
     _empty_summary,
     _fill_result,
     _Observer,
     _start_recorder,
     _status_line,
+    counted_topics,
     recorded_topics,
 )
 from edt_tether.tools.processes import (  # noqa: F401
@@ -133,17 +140,18 @@ LIVE_STATUS_PERIOD_S = 0.5
 #: Longest wait for the three processes to start and match (s): imports and equilibrium
 #: solves take 2-3 s per node alone, several times that on a loaded 2-core machine.
 STARTUP_TIMEOUT_S = 90.0
-#: After the last step (or a failure), how long to wait for the nodes' final /diagnostics (s).
-DIAGNOSTICS_GRACE_S = 2.0
-#: The run's messages are all in once none has arrived for this long after the last step (s).
-QUIET_S = 0.1
+#: After the last step (or a failure), the longest wait for the nodes' final /diagnostics and
+#: every sample they report written (s): a sample dropped in a full shared-memory port is
+#: resent after the writer's next heartbeat (0.1 s with DISCOVERY_PROFILE, 3 s in Fast DDS's
+#: default), and the reader holds the later ones back until then (observer.py).
+DRAIN_TIMEOUT_S = 5.0
+#: A topic read from an injector (no step reports: observer.counted_topics) is taken to be
+#: complete once no message has arrived for this long after the last step (s).
+QUIET_S = 0.3
 #: Messages of a failed run still in flight when the ERROR arrives get this long (s).
 FAILURE_GRACE_S = 0.3
-#: Wall time without any loop message after which a started run counts as stalled (s); in
-#: realtime at least three wall periods. A stopped node (SIGSTOP) is named. Not checked for
-#: RESPAWN_GRACE_S after a node exit (a respawned node takes a moment to rejoin).
-STALL_S = 3.0
-RESPAWN_GRACE_S = 10.0
+# When a run counts as stalled, what a node's exit means, when a kill is due: the policy is
+# edt_tether.protocol.supervision's (ROS-free); this module acts on its verdicts.
 
 
 class LaunchError(Exception):
@@ -281,8 +289,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     processes: list[NodeProcess] = []
     injectors: list[NodeProcess] = []
     events: list[str] = []
-    kills = sorted(plan.kills, key=lambda fault: fault.at_s)
-    kill_steps = [math.ceil(fault.at_s / scenario.control_period_s - 1e-9) for fault in kills]
+    kills = KillSchedule(plan.kills, scenario.control_period_s)
+    supervisor = Supervisor(plan.on_node_exit, plan.max_respawns)
     killed: dict[str, float] = {}
     recorder = None
     observer = executor = None
@@ -314,17 +322,13 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
 
         def fire_due_kills() -> None:
             """Kills whose sim time the newest state has reached (checked after every callback)."""
-            while kills and observer.newest_step >= kill_steps[0]:
-                fault = kills.pop(0)
-                kill_steps.pop(0)
+            for fault in kills.due(observer.newest_step):
                 for process in processes:
                     if process.name == fault.node and process.returncode is None:
                         os.killpg(process.popen.pid, fault.signum)
                         killed[fault.node] = fault.at_s
                         event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
                               f"as scheduled for t = {fault.at_s:g} s")
-
-        last_exit = [-math.inf]
 
         def sim_now_s() -> float:
             return max(observer.newest_step, 0) * scenario.control_period_s
@@ -342,27 +346,23 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                 why = (f" (killed as scheduled for t = {killed.pop(process.name):g} s)"
                        if process.name in killed else "")
                 text = f"{process.name} exited with {_status_text(code)}{why}"
-                last_exit[0] = time.monotonic()
-                if (plan.on_node_exit == "respawn" and process.name in RESPAWNABLE
-                        and process.respawns < plan.max_respawns):
+                verdict = supervisor.node_exited(process.name, process.respawns, time.monotonic())
+                if verdict.action is Action.RESPAWN:
                     processes[index] = respawn(process, env, log_dir)
-                    event(f"{text}; respawned ({processes[index].respawns} of {plan.max_respawns}, "
+                    event(f"{text}; respawned ({verdict.respawn_number} of {plan.max_respawns}, "
                           f"pid {processes[index].popen.pid})")
                     continue
                 event(text)
-                policy = ("respawn limit reached" if plan.on_node_exit == "respawn"
-                          and process.name in RESPAWNABLE else f"on_node_exit: {plan.on_node_exit}"
-                          if process.name in RESPAWNABLE else "the plant is never respawned")
-                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} [{policy}] "
-                                  f"at sim time t = {sim_now_s():g} s{_tail(process)}", EXIT_NODE_DIED)
+                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
+                                  f"[{verdict.policy}] at sim time t = {sim_now_s():g} s{_tail(process)}",
+                                  EXIT_NODE_DIED)
 
-        stall_s = STALL_S if mode == "lockstep" else max(
-            STALL_S, 3.0 * scenario.control_period_s / real_time_factor)
+        stall_s = stall_timeout_s(mode, scenario.control_period_s, real_time_factor)
 
         def check_stall(now: float) -> None:
             """No loop message for stall_s of wall time in a started run: name a stopped node."""
             if (not observer.states or time.perf_counter() - observer.last_receipt_wall < stall_s
-                    or now - last_exit[0] < RESPAWN_GRACE_S):
+                    or not supervisor.watching_stall(now)):
                 return
             stopped = stopped_processes(processes + injectors)
             who = (", ".join(f"{p.name} (pid {p.popen.pid}) is stopped" for p in stopped) if stopped
@@ -413,16 +413,25 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             print(file=sys.stderr)
         say("run complete; draining the last messages and the final diagnostics")
         last_step = final_step if failure is None else max(observer.applied, default=-1)
-        deadline = time.monotonic() + DIAGNOSTICS_GRACE_S
-        # The three topics arrive through three readers: the final ActuatorState may be taken
-        # before the last states or commands, so spin until nothing has come for a while.
-        while (observer.reported_step("controller_node", "last_step") < last_step
-               or observer.reported_step("actuator_node", "step") < last_step
-               or time.perf_counter() - observer.last_receipt_wall < QUIET_S):
+        deadline = time.monotonic() + DRAIN_TIMEOUT_S
+        # Every sample each writer reported writing (observer.py: samples can arrive seconds
+        # late, held behind a resent one); silence counts only on a topic read from an injector.
+        counted = counted_topics(plan)
+        while True:
+            # the nodes' /diagnostics can be held back as the samples are: the final ones first
+            final_reports = all(observer.reported_step(node, key) >= last_step
+                                for node, key in WRITER_REPORTS.values())
+            waiting = observer.unreceived(counted, recorder)
+            quiet = (len(counted) == len(WRITER_REPORTS)
+                     or time.perf_counter() - observer.last_receipt_wall >= QUIET_S)
+            if final_reports and not waiting and quiet:
+                break
             if time.monotonic() > deadline:
-                if observer.reported_step("controller_node", "last_step") < last_step:
-                    notes.append("final /diagnostics of the controller or actuator not received: "
-                                 "infeasible_command_count may be low")
+                if not final_reports:
+                    notes.append("final /diagnostics of the nodes not received: "
+                                 "infeasible_command_count may be low, steps may be missing")
+                if waiting:
+                    notes.append(f"after {DRAIN_TIMEOUT_S:g} s still not received: {'; '.join(waiting)}")
                 break
             executor.spin_once(timeout_sec=0.01)
         supervise()
