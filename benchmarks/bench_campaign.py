@@ -10,9 +10,10 @@ The cases (60,000 s, 10 s control period, 6,001 steps each):
 Printed, all measured in this invocation (the numba cache is warmed first, and reported):
 
 1. the wall time of the 10^4 cases on a local cluster of 2 workers (target <= 60 s);
-2. per-core throughput against simulate() on the first cases of both SPECs, run here one
-   after the other (target >= 50x);
-3. the throughput of 2 workers against 1 worker on the same 1,000 cases (target >= 1.7x):
+2. per-core throughput against simulate() on the first 5 cases of both SPECs, run here one
+   after the other, after one untimed run of each law (python-control's import and first
+   pole placement, 2 s once per process, are not a case's cost) (target >= 50x);
+3. the throughput of 2 workers against 1 worker on the same 2,000 cases (target >= 1.7x):
    ``--repeats`` pairs (default 3) of a 1-worker and a 2-worker campaign, each on a new local
    cluster, run back to back; the target takes the median of the pairs' ratios (one pair
    alone moved between 1.50x and 1.78x from run to run: another process on either core
@@ -46,10 +47,10 @@ from edt_tether.campaign.spec import parse_spec
 from edt_tether.simulation import simulate
 
 CASES_PER_SPEC = 5000
-BASELINE_CASES = 6
-SCALING_CASES = 1000
+BASELINE_CASES = 10
+SCALING_CASES = 2000
 #: Smaller chunks for the scaling run, so that both workers stay busy to the end.
-SCALING_CHUNK = 50
+SCALING_CHUNK = 100
 TARGET_WALL_S = 60.0
 TARGET_PER_CORE_RATIO = 50.0
 TARGET_SCALING = 1.7
@@ -141,6 +142,8 @@ def main() -> int:
     for document in (linear_spec(BASELINE_CASES // 2), fl_spec(BASELINE_CASES // 2)):
         spec = parse_spec(document, check_cases=False)
         baseline_scenarios += [spec.scenario(i) for i in range(spec.cases)]
+    for scenario in (baseline_scenarios[0], baseline_scenarios[-1]):
+        simulate(scenario)  # once per law untimed: python-control's import and first gain (2 s)
     t0 = time.perf_counter()
     for scenario in baseline_scenarios:
         simulate(scenario)

@@ -53,6 +53,12 @@ def compiled_kernels() -> types.SimpleNamespace:
     versions, so that a compiled kernel calls compiled kernels; the interpreted module stays
     as it is for the scalar path in the same process. All kernels live in one file, whose
     change invalidates numba's cache of every one of them.
+
+    ``inline="always"`` (numba IR inlining, no fast-math: the arithmetic and its bits stay
+    the interpreted kernels', tests/integration/test_batch.py): a Fig.-8-length case took 5.8
+    (linear) and 8.8 ms (FL) as calls, 3.3 and 6.0 ms inlined. The price is the first
+    compile, 19 s -> 70 s, once per kernel change and host (numba's cache keeps it); a
+    change of these options needs the cache (``model/__pycache__/*.nbi, *.nbc``) removed.
     """
     import numba
 
@@ -65,7 +71,7 @@ def compiled_kernels() -> types.SimpleNamespace:
                                    function.__closure__)
         clone.__qualname__ = function.__qualname__
         clone.__doc__ = function.__doc__
-        namespace[name] = numba.njit(cache=True, nogil=True, error_model="numpy")(clone)
+        namespace[name] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(clone)
     return types.SimpleNamespace(**{name: namespace[name] for name in functions})
 
 

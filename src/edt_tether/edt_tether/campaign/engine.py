@@ -244,9 +244,9 @@ def campaign_summary(table: Any, wall_time_s: float, cases_run: int, workers: in
 #: Dask settings of a local cluster (docs/campaign.md, "Cluster overhead"). Dask's defaults
 #: sample each worker's stack every 10 ms (the dashboard's profile), tick every event loop
 #: every 20 ms, and poll the system and each worker's memory several times a second: on this
-#: 2-core machine 2.8 s of CPU beside 8 s of kernels per 1,000 cases, taken from the cores
-#: the kernels run on; with these, 0.9-1.1 s (benchmarks/bench_cluster_overhead.py measures
-#: it). No dashboard is started, so nothing reads the profile; a worker's memory is still
+#: 2-core machine 2.3-2.7 s of CPU beside 8 s of kernels per 1,000 cases, taken from the
+#: cores the kernels run on; with these, 0.8-1.1 s (benchmarks/bench_cluster_overhead.py).
+#: No dashboard is started, so nothing reads the profile; a worker's memory is still
 #: watched, once a second. A cluster given by ``--scheduler`` keeps its own settings.
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
@@ -298,9 +298,11 @@ def warm_worker(gains: bool = True) -> float:
     if gains:
         import control  # noqa: F401
 
-    from edt_tether.batch import compiled_kernels
+    from edt_tether.batch import prepare, run
+    from edt_tether.scenario import Scenario
 
-    compiled_kernels()
+    # numba loads a kernel's machine code from its cache at the first call, not at compile
+    run([prepare(Scenario(controller="fl", duration_s=20.0))])
     return time.perf_counter() - started
 
 
