@@ -80,10 +80,13 @@ lint: venv
 # one process), the ROS system tests too: each leases a ROS domain of its own, and the
 # launcher's observer waits for every sample the nodes report written, so two of them side by
 # side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
-# `serial`: wall-clock deadlines every 10 ms) come after, one at a time.
+# `serial`: wall-clock deadlines every 10 ms) come after, one at a time. First, numba compiles
+# the batch kernels once (about 70 s on a fresh clone, under 1 s from its cache), not in both
+# workers at once.
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernels ready in {warm_compiled():.0f} s')"
 	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
 		tests/system tests/unit tests/integration
 	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system

@@ -259,6 +259,17 @@ def run_recorded(cases: Sequence[PreparedCase],
     return out, samples
 
 
+def warm_compiled() -> float:
+    """Compile, or load from numba's cache, the entry points of :func:`run` and
+    :func:`run_recorded` with one short case; returns the seconds it took (``make test`` runs
+    it once before its two workers, which would otherwise both compile, 70 s each)."""
+    started = time.perf_counter()
+    case = prepare(Scenario(controller="fl", duration_s=20.0))
+    run([case])
+    run_recorded([case])
+    return time.perf_counter() - started
+
+
 def failure_sentence(case: PreparedCase, ended: kernels.CaseOutcome) -> str | None:
     """The ``failure`` sentence ``simulate()`` gives the same event (:mod:`edt_tether.loop`)."""
     failure = Failure(ended.failure)
