@@ -262,7 +262,7 @@ def run_recorded(cases: Sequence[PreparedCase],
 def warm_compiled() -> float:
     """Compile, or load from numba's cache, the entry points of :func:`run` and
     :func:`run_recorded` with one short case; returns the seconds it took (``make test`` runs
-    it once before its two workers, which would otherwise both compile, 70 s each)."""
+    it once before its two workers, which would otherwise both compile: 122 s on a fresh clone)."""
     started = time.perf_counter()
     case = prepare(Scenario(controller="fl", duration_s=20.0))
     run([case])
