@@ -259,14 +259,19 @@ def run_recorded(cases: Sequence[PreparedCase],
     return out, samples
 
 
-def warm_compiled() -> float:
-    """Compile, or load from numba's cache, the entry points of :func:`run` and
-    :func:`run_recorded` with one short case; returns the seconds it took (``make test`` runs
-    it once before its two workers, which would otherwise both compile: 122 s on a fresh clone)."""
+def warm_compiled(recorded: bool = True) -> float:
+    """Compile, or load from numba's cache, the entry point of :func:`run` (and of
+    :func:`run_recorded` if ``recorded``) with one short case; returns the seconds it took.
+
+    numba loads a kernel's machine code at its first call, not at :func:`compiled_kernels`.
+    ``make test`` runs this once before its two workers, which would otherwise both compile
+    (122 s on a fresh clone); a campaign worker runs it without ``recorded`` at its warm-up.
+    """
     started = time.perf_counter()
     case = prepare(Scenario(controller="fl", duration_s=20.0))
     run([case])
-    run_recorded([case])
+    if recorded:
+        run_recorded([case])
     return time.perf_counter() - started
 
 

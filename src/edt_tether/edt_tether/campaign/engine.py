@@ -298,11 +298,9 @@ def warm_worker(gains: bool = True) -> float:
     if gains:
         import control  # noqa: F401
 
-    from edt_tether.batch import prepare, run
-    from edt_tether.scenario import Scenario
+    from edt_tether.batch import warm_compiled
 
-    # numba loads a kernel's machine code from its cache at the first call, not at compile
-    run([prepare(Scenario(controller="fl", duration_s=20.0))])
+    warm_compiled(recorded=False)
     return time.perf_counter() - started
 
 
