@@ -41,7 +41,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from edt_tether.batch import compiled_kernels
+from edt_tether.batch import warm_compiled
 from edt_tether.campaign.engine import close_client, open_client, run_campaign, warm_up
 from edt_tether.campaign.spec import parse_spec
 from edt_tether.simulation import simulate
@@ -130,7 +130,7 @@ def main() -> int:
     if repeats < 1:
         parser.error(f"argument --repeats: {repeats} must be >= 1")
     started = time.perf_counter()
-    compiled_kernels().run_table  # noqa: B018 - compile (or load) before timing
+    warm_compiled()  # compile (or load) and load the machine code before timing
     from edt_tether.batch import prepare
     from edt_tether.batch import run as run_batch
 

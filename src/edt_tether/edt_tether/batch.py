@@ -57,8 +57,11 @@ def compiled_kernels() -> types.SimpleNamespace:
     ``inline="always"`` (numba IR inlining, no fast-math: the arithmetic and its bits stay
     the interpreted kernels', tests/integration/test_batch.py): a Fig.-8-length case took 5.8
     (linear) and 8.8 ms (FL) as calls, 3.3 and 6.0 ms inlined. The price is the first
-    compile, 19 s -> 70 s, once per kernel change and host (numba's cache keeps it); a
-    change of these options needs the cache (``model/__pycache__/*.nbi, *.nbc``) removed.
+    compile, once per kernel change and host (numba's cache keeps it): inlining copies a
+    function into every call site, so the kernels keep one call site of each heavy function
+    (RK4's four stages in a loop, one entry point with and without samples): 38 s, against
+    122 s for the first inlined version's two entry points and four stage calls. A change of
+    these options needs the cache (``model/__pycache__/*.nbi, *.nbc``) removed.
     """
     import numba
 
@@ -223,7 +226,7 @@ def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     if not cases:
         return out
     run_table = compiled_kernels().run_table if compiled else kernels.run_table
-    _spread(run_table, [*_case_tables(cases), out])
+    _spread(run_table, [*_case_tables(cases), out, np.empty((len(cases), 0, kernels.SAMPLE_COLUMNS))])
     return out
 
 
@@ -239,13 +242,13 @@ def outcome(row: np.ndarray) -> kernels.CaseOutcome:
 def run_recorded(cases: Sequence[PreparedCase],
                  compiled: bool = True) -> tuple[np.ndarray, list[np.ndarray]]:
     """Every case's outcome row and its samples (rows of ``kernels.SAMPLE_COLUMNS``, one per
-    control instant), from :func:`edt_tether.model.kernels.run_table_recorded`.
+    control instant), from :func:`edt_tether.model.kernels.run_table`.
 
     Cases are run in groups of equal step count, so a long run does not size every case's buffer.
     """
     out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
     samples: list[np.ndarray] = [np.empty((0, kernels.SAMPLE_COLUMNS))] * len(cases)
-    run_table = compiled_kernels().run_table_recorded if compiled else kernels.run_table_recorded
+    run_table = compiled_kernels().run_table if compiled else kernels.run_table
     groups: dict[int, list[int]] = {}
     for index, case in enumerate(cases):
         groups.setdefault(case.plan.steps, []).append(index)
@@ -259,19 +262,16 @@ def run_recorded(cases: Sequence[PreparedCase],
     return out, samples
 
 
-def warm_compiled(recorded: bool = True) -> float:
-    """Compile, or load from numba's cache, the entry point of :func:`run` (and of
-    :func:`run_recorded` if ``recorded``) with one short case; returns the seconds it took.
+def warm_compiled() -> float:
+    """Compile, or load from numba's cache, the kernels' one entry point (of :func:`run` and
+    :func:`run_recorded`) with one short case; returns the seconds it took.
 
     numba loads a kernel's machine code at its first call, not at :func:`compiled_kernels`.
-    ``make test`` runs this once before its two workers, which would otherwise both compile
-    (122 s on a fresh clone); a campaign worker runs it without ``recorded`` at its warm-up.
+    ``make test`` runs this once before its two workers, which would otherwise both compile;
+    a campaign worker runs it at its warm-up.
     """
     started = time.perf_counter()
-    case = prepare(Scenario(controller="fl", duration_s=20.0))
-    run([case])
-    if recorded:
-        run_recorded([case])
+    run([prepare(Scenario(controller="fl", duration_s=20.0))])
     return time.perf_counter() - started
 
 

@@ -300,7 +300,7 @@ def warm_worker(gains: bool = True) -> float:
 
     from edt_tether.batch import warm_compiled
 
-    warm_compiled(recorded=False)
+    warm_compiled()
     return time.perf_counter() - started
 
 

@@ -340,25 +340,34 @@ def rk4_advance(c: ModelConstants, x_m: float, x_dot_m_s: float, y_m: float, y_d
     h = duration_s / steps
     half = 0.5 * h
     x, xd, y, yd = x_m, x_dot_m_s, y_m, y_dot_m_s
+    a1x = a1y = a2x = a2y = a3x = a3y = a4x = a4y = 0.0
+    v2x = v2y = v3x = v3y = v4x = v4y = 0.0
     for _ in range(steps):
-        a1x, a1y, guess_rad, status = accelerations(c, x, y, xd, yd, res_total_ohm, guess_rad)
-        if status != OK:
-            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, x, y
-        v2x, v2y = xd + half * a1x, yd + half * a1y
-        p2x, p2y = x + half * xd, y + half * yd
-        a2x, a2y, guess_rad, status = accelerations(c, p2x, p2y, v2x, v2y, res_total_ohm, guess_rad)
-        if status != OK:
-            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p2x, p2y
-        v3x, v3y = xd + half * a2x, yd + half * a2y
-        p3x, p3y = x + half * v2x, y + half * v2y
-        a3x, a3y, guess_rad, status = accelerations(c, p3x, p3y, v3x, v3y, res_total_ohm, guess_rad)
-        if status != OK:
-            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p3x, p3y
-        v4x, v4y = xd + h * a3x, yd + h * a3y
-        p4x, p4y = x + h * v3x, y + h * v3y
-        a4x, a4y, guess_rad, status = accelerations(c, p4x, p4y, v4x, v4y, res_total_ohm, guess_rad)
-        if status != OK:
-            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p4x, p4y
+        # One call site of accelerations() for the four stages: numba inlines it once, not four
+        # times (a quarter of the compiled code); each stage's point is the classic RK4's.
+        for stage in range(4):
+            if stage == 0:
+                px, py, vx, vy = x, y, xd, yd
+            elif stage == 1:
+                v2x, v2y = xd + half * a1x, yd + half * a1y
+                px, py, vx, vy = x + half * xd, y + half * yd, v2x, v2y
+            elif stage == 2:
+                v3x, v3y = xd + half * a2x, yd + half * a2y
+                px, py, vx, vy = x + half * v2x, y + half * v2y, v3x, v3y
+            else:
+                v4x, v4y = xd + h * a3x, yd + h * a3y
+                px, py, vx, vy = x + h * v3x, y + h * v3y, v4x, v4y
+            ax, ay, guess_rad, status = accelerations(c, px, py, vx, vy, res_total_ohm, guess_rad)
+            if status != OK:
+                return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, px, py
+            if stage == 0:
+                a1x, a1y = ax, ay
+            elif stage == 1:
+                a2x, a2y = ax, ay
+            elif stage == 2:
+                a3x, a3y = ax, ay
+            else:
+                a4x, a4y = ax, ay
         x += h * (xd + 2.0 * v2x + 2.0 * v3x + v4x) / 6.0
         y += h * (yd + 2.0 * v2y + 2.0 * v3y + v4y) / 6.0
         xd += h * (a1x + 2.0 * a2x + 2.0 * a3x + a4x) / 6.0
@@ -740,20 +749,20 @@ class CaseOutcome(NamedTuple):
     switch_time_s: float
 
 
-#: Columns of a recorded sample (:func:`run_case` with ``samples``): t, x, x_dot, y, y_dot, the
+#: Columns of a recorded sample (:func:`run_case`'s ``samples``): t, x, x_dot, y, y_dot, the
 #: commanded and the applied Res_u, x_ref, mode, authority, current limited.
 SAMPLE_COLUMNS = 11
 
 
 def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: PotentiometerSettings,
-             plan: CasePlan, samples=None) -> CaseOutcome:
+             plan: CasePlan, samples) -> CaseOutcome:
     """One closed-loop run: the sequence of :func:`edt_tether.simulation.simulate`.
 
     Divergence check, law, potentiometer over one period, sample, RK4 over one period; a
     model event ends the run with its status (the summary's sentence is formatted from it).
-    ``samples``: None (the run keeps only its totals), or an array of at least ``plan.steps + 1``
-    rows of :data:`SAMPLE_COLUMNS` into which row k gets sample k (``totals.samples`` rows are
-    written).
+    ``samples``: rows of :data:`SAMPLE_COLUMNS`; row k gets sample k if the array has a row k
+    (``totals.samples`` rows at most are written). An array of no rows records nothing: one
+    compiled entry point serves the runs that record and those that keep only their totals.
     """
     x, xd, y, yd = plan.x_m, plan.x_dot_m_s, plan.y_m, plan.y_dot_m_s
     wiper = plan.wiper_ohm
@@ -788,7 +797,7 @@ def run_case(c: ModelConstants, law: LawSettings, law_state: LawState, pot: Pote
         rate_limited += 1 if was_rate_limited else 0
         totals = add_sample(totals, c, plan.window_start_s, time_s, x, xd, y, yd, out.res_u_ohm, applied,
                             out.authority, out.current_limited)
-        if samples is not None:
+        if step < samples.shape[0]:
             row = samples[step]
             row[0], row[1], row[2], row[3], row[4] = time_s, x, xd, y, yd
             row[5], row[6], row[7], row[8] = out.res_u_ohm, applied, out.x_ref_m, float(out.mode)
@@ -875,24 +884,17 @@ def outcome_row(outcome: CaseOutcome, out_row) -> None:
         out_row[k] = values[k]
 
 
-def run_table_recorded(constants, laws, law_states, pots, plans, out, samples) -> None:
-    """:func:`run_table` that also records every sample: ``samples[i]`` holds case i's
-    (rows of :data:`SAMPLE_COLUMNS`, at least its plan's steps + 1)."""
-    for i in range(constants.shape[0]):
-        outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
-                           law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
-                           plan_from_row(plans[i]), samples[i])
-        outcome_row(outcome, out[i])
-
-
-def run_table(constants, laws, law_states, pots, plans, out) -> None:
-    """:func:`run_case` for every row of the input tables; row i of ``out`` gets case i's outcome.
+def run_table(constants, laws, law_states, pots, plans, out, samples) -> None:
+    """:func:`run_case` for every row of the input tables; row i of ``out`` gets case i's outcome
+    and ``samples[i]`` its samples (as many as it has rows: ``samples`` of shape (n, 0,
+    :data:`SAMPLE_COLUMNS`) records none).
 
     Inputs are 2-D float arrays of the NamedTuples' fields in order (bools and ints as floats);
-    ``out`` has :data:`OUTCOME_COLUMNS` columns.
+    ``out`` has :data:`OUTCOME_COLUMNS` columns. One entry point, not one with and one without
+    samples: numba compiles (and inlines) the whole closed loop once per entry point.
     """
     for i in range(constants.shape[0]):
         outcome = run_case(constants_from_row(constants[i]), law_from_row(laws[i]),
                            law_state_from_row(law_states[i]), potentiometer_from_row(pots[i]),
-                           plan_from_row(plans[i]))
+                           plan_from_row(plans[i]), samples[i])
         outcome_row(outcome, out[i])
