@@ -81,7 +81,7 @@ lint: venv
 # launcher's observer waits for every sample the nodes report written, so two of them side by
 # side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
 # `serial`: wall-clock deadlines every 10 ms) come after, one at a time. First, numba compiles
-# the batch kernels' entry point once (38 s on a fresh clone, under 1 s from its cache),
+# the batch kernels' entry point once (52 s on a fresh clone, under 1 s from its cache),
 # not in both workers at once.
 TEST_WORKERS ?= 2
 test: venv

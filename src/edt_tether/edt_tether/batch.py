@@ -57,11 +57,12 @@ def compiled_kernels() -> types.SimpleNamespace:
     ``inline="always"`` (numba IR inlining, no fast-math: the arithmetic and its bits stay
     the interpreted kernels', tests/integration/test_batch.py): a Fig.-8-length case took 5.8
     (linear) and 8.8 ms (FL) as calls, 3.3 and 6.0 ms inlined. The price is the first
-    compile, once per kernel change and host (numba's cache keeps it): inlining copies a
-    function into every call site, so the kernels keep one call site of each heavy function
-    (RK4's four stages in a loop, one entry point with and without samples): 38 s, against
-    122 s for the first inlined version's two entry points and four stage calls. A change of
-    these options needs the cache (``model/__pycache__/*.nbi, *.nbc``) removed.
+    compile, once per kernel change and host (numba's cache keeps it): 52 s for the one entry
+    point of :func:`run` and :func:`run_recorded` (122 s when each had its own, since inlining
+    copies the whole closed loop into each). RK4's four stages from one call site in a loop
+    would compile in 35 s but ran 5-13 % slower compiled (same-process A/B), so they stay
+    written out. A change of these options needs the cache (``model/__pycache__/*.nbi,
+    *.nbc``) removed.
     """
     import numba
 

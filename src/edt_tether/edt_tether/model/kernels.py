@@ -340,34 +340,25 @@ def rk4_advance(c: ModelConstants, x_m: float, x_dot_m_s: float, y_m: float, y_d
     h = duration_s / steps
     half = 0.5 * h
     x, xd, y, yd = x_m, x_dot_m_s, y_m, y_dot_m_s
-    a1x = a1y = a2x = a2y = a3x = a3y = a4x = a4y = 0.0
-    v2x = v2y = v3x = v3y = v4x = v4y = 0.0
     for _ in range(steps):
-        # One call site of accelerations() for the four stages: numba inlines it once, not four
-        # times (a quarter of the compiled code); each stage's point is the classic RK4's.
-        for stage in range(4):
-            if stage == 0:
-                px, py, vx, vy = x, y, xd, yd
-            elif stage == 1:
-                v2x, v2y = xd + half * a1x, yd + half * a1y
-                px, py, vx, vy = x + half * xd, y + half * yd, v2x, v2y
-            elif stage == 2:
-                v3x, v3y = xd + half * a2x, yd + half * a2y
-                px, py, vx, vy = x + half * v2x, y + half * v2y, v3x, v3y
-            else:
-                v4x, v4y = xd + h * a3x, yd + h * a3y
-                px, py, vx, vy = x + h * v3x, y + h * v3y, v4x, v4y
-            ax, ay, guess_rad, status = accelerations(c, px, py, vx, vy, res_total_ohm, guess_rad)
-            if status != OK:
-                return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, px, py
-            if stage == 0:
-                a1x, a1y = ax, ay
-            elif stage == 1:
-                a2x, a2y = ax, ay
-            elif stage == 2:
-                a3x, a3y = ax, ay
-            else:
-                a4x, a4y = ax, ay
+        a1x, a1y, guess_rad, status = accelerations(c, x, y, xd, yd, res_total_ohm, guess_rad)
+        if status != OK:
+            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, x, y
+        v2x, v2y = xd + half * a1x, yd + half * a1y
+        p2x, p2y = x + half * xd, y + half * yd
+        a2x, a2y, guess_rad, status = accelerations(c, p2x, p2y, v2x, v2y, res_total_ohm, guess_rad)
+        if status != OK:
+            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p2x, p2y
+        v3x, v3y = xd + half * a2x, yd + half * a2y
+        p3x, p3y = x + half * v2x, y + half * v2y
+        a3x, a3y, guess_rad, status = accelerations(c, p3x, p3y, v3x, v3y, res_total_ohm, guess_rad)
+        if status != OK:
+            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p3x, p3y
+        v4x, v4y = xd + h * a3x, yd + h * a3y
+        p4x, p4y = x + h * v3x, y + h * v3y
+        a4x, a4y, guess_rad, status = accelerations(c, p4x, p4y, v4x, v4y, res_total_ohm, guess_rad)
+        if status != OK:
+            return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p4x, p4y
         x += h * (xd + 2.0 * v2x + 2.0 * v3x + v4x) / 6.0
         y += h * (yd + 2.0 * v2y + 2.0 * v3y + v4y) / 6.0
         xd += h * (a1x + 2.0 * a2x + 2.0 * a3x + a4x) / 6.0
