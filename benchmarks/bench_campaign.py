@@ -10,9 +10,13 @@ The cases (60,000 s, 10 s control period, 6,001 steps each):
 Printed, all measured in this invocation (the numba cache is warmed first, and reported):
 
 1. the wall time of the 10^4 cases on a local cluster of 2 workers (target <= 60 s);
-2. per-core throughput against simulate() on the first 5 cases of both SPECs, run here one
+2. per-core throughput against simulate() on the first 10 cases of both SPECs, run here one
    after the other, after one untimed run of each law (python-control's import and first
-   pole placement, 2 s once per process, are not a case's cost) (target >= 50x);
+   pole placement, 2 s once per process, are not a case's cost) (target >= 50x). The 20
+   cases run right before and again right after the 10^4 cases, and the ratio takes the
+   mean of both: the host's speed drifts by 10-15 % within a minute here (the same 2,000
+   cases on 2 workers: 383-443 cases/s in three runs), and one baseline measured at one
+   moment moved the ratio by as much;
 3. the throughput of 2 workers against 1 worker on the same 2,000 cases (target >= 1.7x):
    ``--repeats`` pairs (default 3) of a 1-worker and a 2-worker campaign, each on a new local
    cluster, run back to back; the target takes the median of the pairs' ratios (one pair
@@ -47,7 +51,7 @@ from edt_tether.campaign.spec import parse_spec
 from edt_tether.simulation import simulate
 
 CASES_PER_SPEC = 5000
-BASELINE_CASES = 10
+BASELINE_CASES = 20
 SCALING_CASES = 2000
 #: Smaller chunks for the scaling run, so that both workers stay busy to the end.
 SCALING_CHUNK = 100
@@ -144,10 +148,14 @@ def main() -> int:
         baseline_scenarios += [spec.scenario(i) for i in range(spec.cases)]
     for scenario in (baseline_scenarios[0], baseline_scenarios[-1]):
         simulate(scenario)  # once per law untimed: python-control's import and first gain (2 s)
-    t0 = time.perf_counter()
-    for scenario in baseline_scenarios:
-        simulate(scenario)
-    simulate_per_case_s = (time.perf_counter() - t0) / len(baseline_scenarios)
+
+    def simulate_per_case() -> float:
+        t0 = time.perf_counter()
+        for scenario in baseline_scenarios:
+            simulate(scenario)
+        return (time.perf_counter() - t0) / len(baseline_scenarios)
+
+    simulate_before_s = simulate_per_case()
     t0 = time.perf_counter()
     run_batch([prepare(s) for s in baseline_scenarios] * 20)
     batch_per_case_s = (time.perf_counter() - t0) / (20 * len(baseline_scenarios))
@@ -158,18 +166,22 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="bench_campaign_") as tmp:
         root = Path(tmp)
         wall, cases, startup = run([linear_spec(CASES_PER_SPEC), fl_spec(CASES_PER_SPEC)], 2, root)
+        simulate_after_s = simulate_per_case()
         per_core = cases / wall / 2.0
         pairs = []
         for _ in range(repeats):
             wall_1, cases_1, _ = run(scaling_specs, 1, root)
             wall_2, cases_2, _ = run(scaling_specs, 2, root)
             pairs.append((cases_1 / wall_1, cases_2 / wall_2))
+    simulate_per_case_s = 0.5 * (simulate_before_s + simulate_after_s)
     ratio = per_core * simulate_per_case_s
     ratios = [two / one for one, two in pairs]
     scaling = statistics.median(ratios)
     rate_1 = statistics.median(one for one, _ in pairs)
     rate_2 = statistics.median(two for _, two in pairs)
-    print(f"simulate(): {simulate_per_case_s * 1e3:.0f} ms per case (mean of {len(baseline_scenarios)}); "
+    print(f"simulate(): {simulate_per_case_s * 1e3:.0f} ms per case (mean of {len(baseline_scenarios)} cases "
+          f"before the 10^4 cases, {simulate_before_s * 1e3:.0f} ms, and after, "
+          f"{simulate_after_s * 1e3:.0f} ms); "
           f"batch kernel in this process: {batch_per_case_s * 1e3:.2f} ms per case")
     checks = [
         (f"1. {cases} cases on 2 workers: {wall:.1f} s wall ({cases / wall:.0f} cases/s; cluster start and "

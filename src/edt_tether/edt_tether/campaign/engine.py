@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from edt_tether.campaign.spec import CampaignSpec, parse_spec
+from edt_tether.campaign.spec import CampaignSpec, build_scenario, parse_spec
 from edt_tether.model.errors import ParameterError
 from edt_tether.settings import setting
 
@@ -84,7 +84,7 @@ def run_chunk(spec_document: dict[str, Any], start: int, stop: int) -> dict[str,
     spec = parse_spec(spec_document, check_cases=False)
     cases = list(range(start, stop))
     values = [spec.values(case) for case in cases]
-    scenarios = [spec.scenario(case) for case in cases]
+    scenarios = [build_scenario(spec.base, case_values) for case_values in values]
     summaries = simulate_many(scenarios)
     columns: dict[str, list[Any]] = {"case": cases}
     for key in spec.varied_keys:
