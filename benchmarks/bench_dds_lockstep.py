@@ -287,6 +287,21 @@ def _rates(rates: list[float]) -> str:
     return "/".join(f"{rate:.0f}" for rate in rates)
 
 
+def cpu_jiffies() -> tuple[int, int]:
+    """(steal, all) CPU time of this virtual machine so far, in jiffies (/proc/stat's cpu line).
+
+    Steal is time the hypervisor gave this machine's vCPUs to someone else: a run with a few
+    % of it measured the host, not the code (seen here: 5-s windows with 0-22 %).
+    """
+    with open("/proc/stat") as stat:
+        fields = [int(value) for value in stat.readline().split()[1:]]
+    return fields[7], sum(fields[:8])
+
+
+def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
+    return 100.0 * (after[0] - before[0]) / max(1, after[1] - before[1])
+
+
 # ------------------------------------------------------------------------------ lockstep
 
 def thread_cpu_ns(pid: int) -> dict[int, int]:
@@ -463,6 +478,7 @@ def main() -> int:
     runs: dict[str, list[float]] = {"relay": [], "extras": [], "alone": [], "alone from state 0": [],
                                     "observed": []}
     node_cpu: dict[str, list[tuple[float, float]]] = {}
+    steal: dict[str, list[float]] = {"relay": [], "alone": []}
     with tempfile.TemporaryDirectory(prefix="bench_dds_") as log_dir:
         # Interleaved, so that a load change on the shared machine hits every kind of run alike.
         # The relay and the nodes-alone run whose ratio is taken run next to each other, in
@@ -472,8 +488,10 @@ def main() -> int:
         for repeat in range(args.repeats):
             pair = ("relay", "alone") if repeat % 2 == 0 else ("alone", "relay")
             for kind in pair:
+                jiffies = cpu_jiffies()
                 if kind == "relay":
                     runs["relay"].append(run_relay(args.relay_steps, log_dir, args.domain_id))
+                    steal[kind].append(steal_percent(jiffies, cpu_jiffies()))
                     continue
                 closed_loop, from_state_0, cpu = run_lockstep_alone(str(Path(log_dir) / f"alone{repeat}"),
                                                                     args.domain_id + 1, offline)
@@ -481,6 +499,7 @@ def main() -> int:
                     node_cpu.setdefault(name, []).append(per_step)
                 runs["alone"].append(closed_loop)
                 runs["alone from state 0"].append(from_state_0)
+                steal[kind].append(steal_percent(jiffies, cpu_jiffies()))
             runs["extras"].append(run_relay(args.relay_steps, log_dir, args.domain_id, extras=True))
             runs["observed"].append(run_lockstep_observed(str(Path(log_dir) / f"observed{repeat}"),
                                                           args.domain_id + 2, offline))
@@ -500,6 +519,8 @@ def main() -> int:
     median_ratio = statistics.median(ratios) if ratios else 0.0
     print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %; "
           f"median {median_ratio:.1f} % (issue 12 target: >= 90 %)")
+    print("  the host's steal time during each run (relay/alone of the repeat): "
+          + ", ".join(f"{r:.1f}/{a:.1f}" for r, a in zip(steal["relay"], steal["alone"], strict=True)) + " %")
     if node_cpu:
         medians = {name: (statistics.median(m for m, _ in values), statistics.median(o for _, o in values))
                    for name, values in node_cpu.items()}

@@ -188,3 +188,21 @@ def test_a_case_without_an_equilibrium_is_a_result_not_an_exception() -> None:
     assert summaries[0]["ok"] and summaries[0]["converged"]
     assert summaries[1]["ok"] is False and summaries[1]["converged"] is False
     assert summaries[1]["failure"] == "from_res_u_ohm = 10 ohm has no relative equilibrium in quadrant 3"
+
+
+def test_a_second_process_waits_for_the_compile_lock() -> None:
+    """While one process holds the kernels' compile lock, another's compile waits for it
+    (make test's background warm-up and its workers, a campaign's workers on a fresh host)."""
+    import subprocess
+    import sys
+    import time
+
+    waiter = [sys.executable, "-c", "from edt_tether.batch import _compile_lock\n"
+              "print('waiting', flush=True)\nwith _compile_lock():\n    print('locked', flush=True)"]
+    with batch._compile_lock():
+        process = subprocess.Popen(waiter, stdout=subprocess.PIPE, text=True)
+        assert process.stdout.readline() == "waiting\n"
+        time.sleep(1.0)
+        assert process.poll() is None, "the second process took the lock while it was held"
+    out, _ = process.communicate(timeout=30)
+    assert (process.returncode, out) == (0, "locked\n")

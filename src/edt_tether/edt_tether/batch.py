@@ -79,6 +79,44 @@ def compiled_kernels() -> types.SimpleNamespace:
     return types.SimpleNamespace(**{name: namespace[name] for name in functions})
 
 
+@contextlib.contextmanager
+def _compile_lock() -> Iterator[None]:
+    """An exclusive lock of this host's processes that compile the kernels of this file.
+
+    Processes started together (``make test``'s warm-up beside its two workers, a campaign's
+    workers on a fresh host) would each compile the same entry point at once, for the same
+    cache; under the lock one compiles and the others then load its cache. Without a
+    writable temporary directory there is no lock (each process may compile).
+    """
+    import fcntl
+    import hashlib
+    import tempfile
+    from pathlib import Path
+
+    digest = hashlib.sha256(str(Path(kernels.__file__).resolve()).encode()).hexdigest()[:16]
+    try:
+        handle = open(Path(tempfile.gettempdir()) / f"edt_tether-numba-{digest}.lock", "a")  # noqa: SIM115
+    except OSError:
+        yield
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+
+
+@functools.cache
+def compiled_run_table() -> Callable[..., None]:
+    """The compiled :func:`edt_tether.model.kernels.run_table`, compiled or loaded from numba's
+    cache and its machine code loaded (numba does both at the first call, not at
+    :func:`compiled_kernels`), under :func:`_compile_lock`."""
+    run_table = compiled_kernels().run_table
+    table = np.empty((0, 1))
+    with _compile_lock():
+        run_table(table, table, table, table, table, np.empty((0, kernels.OUTCOME_COLUMNS)),
+                  np.empty((0, 0, kernels.SAMPLE_COLUMNS)))
+    return run_table
+
+
 class PreparedCase(NamedTuple):
     """A case's kernel inputs, and what its summary needs besides the outcome."""
 
@@ -226,7 +264,7 @@ def run(cases: Sequence[PreparedCase], compiled: bool = True) -> np.ndarray:
     out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
     if not cases:
         return out
-    run_table = compiled_kernels().run_table if compiled else kernels.run_table
+    run_table = compiled_run_table() if compiled else kernels.run_table
     _spread(run_table, [*_case_tables(cases), out, np.empty((len(cases), 0, kernels.SAMPLE_COLUMNS))])
     return out
 
@@ -249,7 +287,7 @@ def run_recorded(cases: Sequence[PreparedCase],
     """
     out = np.empty((len(cases), kernels.OUTCOME_COLUMNS))
     samples: list[np.ndarray] = [np.empty((0, kernels.SAMPLE_COLUMNS))] * len(cases)
-    run_table = compiled_kernels().run_table if compiled else kernels.run_table
+    run_table = compiled_run_table() if compiled else kernels.run_table
     groups: dict[int, list[int]] = {}
     for index, case in enumerate(cases):
         groups.setdefault(case.plan.steps, []).append(index)
@@ -264,15 +302,15 @@ def run_recorded(cases: Sequence[PreparedCase],
 
 
 def warm_compiled() -> float:
-    """Compile, or load from numba's cache, the kernels' one entry point (of :func:`run` and
-    :func:`run_recorded`) with one short case; returns the seconds it took.
+    """:func:`compiled_run_table` (the kernels' one entry point, of :func:`run` and
+    :func:`run_recorded`); returns the seconds it took.
 
-    numba loads a kernel's machine code at its first call, not at :func:`compiled_kernels`.
-    ``make test`` runs this once before its two workers, which would otherwise both compile;
-    a campaign worker runs it at its warm-up.
+    ``make test`` runs it in the background beside its two workers: their tests that need the
+    kernels wait for its compile instead of compiling it again; a campaign worker runs it at
+    its warm-up.
     """
     started = time.perf_counter()
-    run([prepare(Scenario(controller="fl", duration_s=20.0))])
+    compiled_run_table()
     return time.perf_counter() - started
 
 
