@@ -83,9 +83,9 @@ def compiled_kernels() -> types.SimpleNamespace:
 def _compile_lock() -> Iterator[None]:
     """An exclusive lock of this host's processes that compile the kernels of this file.
 
-    Processes started together (``make test``'s warm-up beside its two workers, a campaign's
-    workers on a fresh host) would each compile the same entry point at once, for the same
-    cache; under the lock one compiles and the others then load its cache. Without a
+    Processes started together (a campaign's workers on a fresh host, ``make test``'s two
+    workers if its warm-up did not run first) would each compile the same entry point at once,
+    for the same cache; under the lock one compiles and the others then load its cache. Without a
     writable temporary directory there is no lock (each process may compile).
     """
     import fcntl
@@ -305,9 +305,7 @@ def warm_compiled() -> float:
     """:func:`compiled_run_table` (the kernels' one entry point, of :func:`run` and
     :func:`run_recorded`); returns the seconds it took.
 
-    ``make test`` runs it in the background beside its two workers: their tests that need the
-    kernels wait for its compile instead of compiling it again; a campaign worker runs it at
-    its warm-up.
+    ``make test`` runs it once before its two workers; a campaign worker runs it at its warm-up.
     """
     started = time.perf_counter()
     compiled_run_table()
