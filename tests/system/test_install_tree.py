@@ -1,11 +1,18 @@
 """colcon install tree: the repository built as a ROS 2 workspace, a node started as `ros2 run` does.
 
-SLOW: the module fixture runs a real ``colcon build`` of both packages (edt_interfaces' rosidl
-generation and compilation dominate: ~30 s of CPU, 1-1.5 min of wall time on a loaded 2-core
-machine), once for the whole module, into pytest's temporary directory (the source tree is only
-read). It builds against the venv's ROS wheels, as docs/ros_install.md describes
-(AMENT_PREFIX_PATH / CMAKE_PREFIX_PATH = the venv prefix, the workspace's default isolated
-layout ``install/<package>/``).
+The module fixture runs a real ``colcon build`` of both packages, once for the whole module,
+into a new install base in pytest's temporary directory. It builds against the venv's ROS
+wheels, as docs/ros_install.md describes (AMENT_PREFIX_PATH / CMAKE_PREFIX_PATH = the venv
+prefix, the workspace's default isolated layout ``install/<package>/``). Its build base is
+the workspace's own, ``build/test_install_tree/`` of the repository (git ignores build/, ``make
+clean`` removes it), as a developer's colcon workspace keeps one: on a fresh clone (CI) the
+build is clean (edt_interfaces' rosidl generation and compilation: 28 s wall and 44 s of CPU
+quiet, 75 s wall beside the other xdist worker), and after that it is colcon's incremental
+build into the new install base (6 s; ``--cmake-force-configure``: without it colcon keeps
+the first run's install prefix and installs edt_interfaces nowhere new). What a developer's
+incremental build can hide (a module deleted from the source still in the build base) a
+fresh clone's build, CI's, shows. A file lock keeps two test runs of one tree from
+building into it at once; a tree without a writable build/ builds in the temporary directory.
 
 The node is then started the way ``ros2 run edt_tether actuator_node`` starts it: the shell
 environment of ``install/setup.sh``, the package prefix found first in AMENT_PREFIX_PATH, the
@@ -18,6 +25,8 @@ test`` must run the unit tests (setup.cfg's testpaths) and ``colcon test-result`
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import re
 import shutil
@@ -50,15 +59,33 @@ def underlay_env(base: dict[str, str]) -> dict[str, str]:
     return env
 
 
+@contextlib.contextmanager
+def build_base(fallback: Path) -> Iterator[Path]:
+    """The workspace's build base ``build/test_install_tree`` (``fallback`` if it cannot be
+    created), held under an exclusive file lock."""
+    base = REPO / "build" / "test_install_tree"
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+        lock = open(base.with_suffix(".lock"), "a")  # noqa: SIM115
+    except OSError:
+        yield fallback
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield base
+
+
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """``colcon build`` of src/ and msg_defs/ into a temporary build, install and log base."""
+    """``colcon build`` of src/ and msg_defs/ into a temporary install and log base."""
     out = tmp_path_factory.mktemp("colcon")
-    result = colcon(["--log-base", str(out / "log"), "build",
-                     "--base-paths", str(REPO / "src"), str(REPO / "msg_defs"),
-                     "--build-base", str(out / "build"), "--install-base", str(out / "install"),
-                     "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"],
-                    out, underlay_env(dict(os.environ)))
+    with build_base(out / "build") as build:
+        result = colcon(["--log-base", str(out / "log"), "build",
+                         "--base-paths", str(REPO / "src"), str(REPO / "msg_defs"),
+                         "--build-base", str(build), "--install-base", str(out / "install"),
+                         "--cmake-force-configure",
+                         "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"],
+                        out, underlay_env(dict(os.environ)))
     for package in ("edt_interfaces", "edt_tether"):
         assert f"Finished <<< {package}" in result.stdout, result.stdout[-2000:]
     return out / "install"
