@@ -29,7 +29,10 @@
   publish: instrumentation the relay does not have, so it is compared with relay + extras too.
 Runs are interleaved (relay and alone next to each other in alternating order, then relay +
 extras and edt launch, repeated), each kind on its own ROS_DOMAIN_ID; the best of each is
-printed, and the ratio target takes the median of the per-repeat ratios alone / relay.
+printed, and the ratio target takes the median of the per-repeat ratios alone / relay. The
+host's steal time (/proc/stat) of the relay and the nodes-alone run of each repeat is printed
+beside the ratios: a node step costs 2-2.5x a relay hop's CPU, so stolen time lowers the ratio
+(2026-12-20: medians 67.7 and 71.9 % with little steal, 61.9 % with 16-21 % in every run).
 Targets (issue 3): lockstep >= 70 % of the relay rate and >= 500 steps/s; issue 12: median
 per-repeat ratio >= 90 %. Exit status 1 if a target is missed.
 
