@@ -6,8 +6,8 @@ wheels, as docs/ros_install.md describes (AMENT_PREFIX_PATH / CMAKE_PREFIX_PATH 
 prefix, the workspace's default isolated layout ``install/<package>/``). Its build base is
 the workspace's own, ``build/test_install_tree/`` of the repository (git ignores build/, ``make
 clean`` removes it), as a developer's colcon workspace keeps one: on a fresh clone (CI) the
-build is clean (edt_interfaces' rosidl generation and compilation: 28 s wall and 44 s of CPU
-quiet, 75 s wall beside the other xdist worker), and after that it is colcon's incremental
+build is clean (edt_interfaces' rosidl generation and compilation: 44 s on one core, see
+:func:`colcon`), and after that it is colcon's incremental
 build into the new install base (6 s; ``--cmake-force-configure``: without it colcon keeps
 the first run's install prefix and installs edt_interfaces nowhere new). What a developer's
 incremental build can hide (a module deleted from the source still in the build base) a
@@ -109,11 +109,20 @@ def assert_shared_files(share: Path, package_source: Path) -> None:
 
 
 def colcon(args: list[str], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess:
-    """``colcon ARGS`` of the venv with ``env``; fails the test on a non-zero exit."""
+    """``colcon ARGS`` of the venv with ``env`` on one core; fails the test on a non-zero exit.
+
+    One core, as every test of a pytest-xdist worker: colcon's CMake builds run ``make
+    -j<cores>`` unless MAKEFLAGS says otherwise, which took ~1.5 cores here and starved the
+    other worker's test (a fresh clone's CI: the supervision test's launcher fell so far
+    behind its loop that the scheduled kill came after the last step). This colcon has no
+    parallel executor: it builds one package at a time.
+    """
+    env = {**env, "MAKEFLAGS": "-j1", "CMAKE_BUILD_PARALLEL_LEVEL": "1"}
+    verb = args[2] if args[0] == "--log-base" else args[0]
     started = time.monotonic()
     result = subprocess.run([str(VENV / "bin" / "colcon"), *args], cwd=cwd, env=env, capture_output=True,
                             text=True, timeout=BUILD_TIMEOUT_S)
-    print(f"colcon {args[2] if args[0] == '--log-base' else args[0]}: {time.monotonic() - started:.1f} s")
+    print(f"colcon {verb}: {time.monotonic() - started:.1f} s")
     assert result.returncode == 0, f"colcon {args} failed:\n{result.stdout[-6000:]}\n{result.stderr[-3000:]}"
     return result
 
