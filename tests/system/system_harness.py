@@ -309,6 +309,21 @@ class RosProbe:
         assert done.wait(timeout_s), f"timed out after {timeout_s:g} s waiting for {what}"
         return future.result()
 
+    def send_goal(self, client: Any, goal: Any, timeout_s: float, what: str,
+                  feedback_callback: Callable[[Any], None] | None = None) -> Any:
+        """``client.send_goal_async(goal)`` run by the spin thread; the goal's handle once the
+        server answered.
+
+        rclpy's ActionClient (Jazzy) registers a goal's future only after it sent the request,
+        without a lock: a response that the spin thread takes in between is dropped as
+        "unexpected" and the future never completes (seen once in a fresh clone's CI, a rejection
+        answered within 1 ms). Sent from the spin thread, the response can only be taken later.
+        """
+        sending = self.executor.create_task(
+            lambda: client.send_goal_async(goal, feedback_callback=feedback_callback))
+        future = self.wait_future(sending, timeout_s, f"the {what} goal sent")
+        return self.wait_future(future, timeout_s, f"the response to the {what} goal")
+
 
 def diagnostic_level(level: bytes | int) -> int:
     """A DiagnosticStatus level (rclpy gives a 1-byte ``bytes``) as an int: 0 OK, 1 WARN, 2 ERROR."""

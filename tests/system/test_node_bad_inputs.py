@@ -65,7 +65,7 @@ def test_bad_maneuver_goals_are_rejected_and_change_nothing(ros) -> None:
         goal = Maneuver.Goal(target_res_u_ohm=30.0, quadrant=0, maneuver_time_s=10000.0, controller="fl")
         for name, value in fields.items():
             setattr(goal, name, value)
-        response = probe.wait_future(client.send_goal_async(goal), 10.0, f"the response to the {what} goal")
+        response = probe.send_goal(client, goal, 10.0, what)
         assert not response.accepted, what
     assert [str(v) for v in probe.get_parameters("controller_node", names)] == before
     assert controller.alive() and "Traceback" not in controller.stderr()

@@ -60,8 +60,8 @@ def test_maneuver_action_goal_round_trip(ros) -> None:
     assert client.wait_for_server(timeout_sec=START_TIMEOUT_S), "no /maneuver action server"
     wait_until(lambda: len(loop.states) >= 20, START_TIMEOUT_S, "the loop running", ros.processes)
 
-    bad = loop.probe.wait_future(client.send_goal_async(Maneuver.Goal(
-        target_res_u_ohm=50.0, quadrant=7, maneuver_time_s=10000.0, controller="fl")), 10.0, "goal response")
+    bad = loop.probe.send_goal(client, Maneuver.Goal(
+        target_res_u_ohm=50.0, quadrant=7, maneuver_time_s=10000.0, controller="fl"), 10.0, "quadrant 7")
     assert not bad.accepted
 
     feedback: list[Maneuver.Feedback] = []
@@ -72,8 +72,7 @@ def test_maneuver_action_goal_round_trip(ros) -> None:
             feedback.append(msg.feedback)
 
     goal = Maneuver.Goal(target_res_u_ohm=50.0, quadrant=3, maneuver_time_s=10000.0, controller="fl")
-    handle = loop.probe.wait_future(client.send_goal_async(goal, feedback_callback=on_feedback), 10.0,
-                                    "goal response")
+    handle = loop.probe.send_goal(client, goal, 10.0, "50 ohm", feedback_callback=on_feedback)
     assert handle.accepted
     goal_step = loop.states[-1].step
     response = loop.probe.wait_future(handle.get_result_async(), 60.0, "the goal's result")
