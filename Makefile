@@ -80,18 +80,22 @@ lint: venv
 # one process), the ROS system tests too: each leases a ROS domain of its own, and the
 # launcher's observer waits for every sample the nodes report written, so two of them side by
 # side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
-# `serial`: wall-clock deadlines every 10 ms) come after, one at a time. First, numba compiles
-# the batch kernel's entry point once (52-54 s on a fresh clone, under 1 s from its cache), not
-# in both workers at once (they would also wait on edt_tether.batch._compile_lock). Compiling
-# it in the background beside the workers was measured and gained nothing: 312 s for the xdist
-# part against 54 s + 260 s one after the other (the tests keep both cores busy).
+# `serial`: wall-clock deadlines every 10 ms) run first, one at a time, while numba compiles
+# the batch kernel's entry point beside them (43-54 s alone on a fresh clone, 66 s beside them,
+# under 1 s from its cache; a test that needs the kernel would wait on its file lock,
+# edt_tether.batch._compile_lock). They leave a core mostly idle: a fresh clone saves ~20 s, and
+# the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
+# the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other).
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
-	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')"
+	mkdir -p log
+	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')" \
+		> log/numba-warm.txt 2>&1 & warm=$$!; \
+	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system; status=$$?; \
+	wait $$warm || status=1; cat log/numba-warm.txt; exit $$status
 	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
 		tests/system tests/unit tests/integration
-	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system
 
 # The paper's Fig. 8 maneuver on the three ROS 2 nodes (lockstep): plot and JSON summary in run_output/.
 run: venv

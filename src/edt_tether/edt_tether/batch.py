@@ -305,7 +305,8 @@ def warm_compiled() -> float:
     """:func:`compiled_run_table` (the kernels' one entry point, of :func:`run` and
     :func:`run_recorded`); returns the seconds it took.
 
-    ``make test`` runs it once before its two workers; a campaign worker runs it at its warm-up.
+    ``make test`` runs it beside its realtime tests, before its two xdist workers; a campaign
+    worker runs it at its warm-up.
     """
     started = time.perf_counter()
     compiled_run_table()
