@@ -84,20 +84,20 @@ lint: venv
 # the batch kernel's entry point beside them (43-54 s alone on a fresh clone, 66 s beside them,
 # under 1 s from its cache; a test that needs the kernel would wait on its file lock,
 # edt_tether.batch._compile_lock). They leave a core mostly idle: a fresh clone saves ~20 s, and
-# the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). The
-# xdist part starts when the realtime runs end, even if the compile goes on (~12 s on a fresh
-# clone); its first test that needs the kernel waits for it. The whole compile beside the
-# xdist workers gained nothing (312 s against 54 s + 260 s one after the other).
+# the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
+# the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
+# nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against
+# 5 min 8 s for this order).
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	mkdir -p log
 	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')" \
 		> log/numba-warm.txt 2>&1 & warm=$$!; \
-	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system && \
-	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
-		tests/system tests/unit tests/integration; status=$$?; \
+	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system; status=$$?; \
 	wait $$warm || status=1; cat log/numba-warm.txt; exit $$status
+	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
+		tests/system tests/unit tests/integration
 
 # The paper's Fig. 8 maneuver on the three ROS 2 nodes (lockstep): plot and JSON summary in run_output/.
 run: venv
