@@ -127,12 +127,18 @@ def kernel_throughput(documents: list[dict], processes: int) -> float:
     return processes * cases / max(times)
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3, help="pairs of 1- and 2-worker runs (default 3)")
+def parse_repeats(description: str, default: int, what: str) -> int:
+    """``--repeats N`` of a benchmark's command line (N >= 1, else exit 2 naming it)."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--repeats", type=int, default=default, help=f"{what} (default {default})")
     repeats = parser.parse_args().repeats
     if repeats < 1:
         parser.error(f"argument --repeats: {repeats} must be >= 1")
+    return repeats
+
+
+def main() -> int:
+    repeats = parse_repeats(__doc__.splitlines()[0], 3, "pairs of 1- and 2-worker runs")
     started = time.perf_counter()
     warm_compiled()  # compile (or load) and load the machine code before timing
     from edt_tether.batch import prepare

@@ -18,7 +18,6 @@ Run: .venv/bin/python benchmarks/bench_cluster_overhead.py [--repeats N]
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
 import resource
@@ -30,7 +29,7 @@ import threading
 import time
 from pathlib import Path
 
-from bench_campaign import fl_spec, linear_spec
+from bench_campaign import fl_spec, linear_spec, parse_repeats
 from edt_tether.campaign import engine
 from edt_tether.campaign.spec import parse_spec
 
@@ -88,11 +87,7 @@ def one_run(settings: dict | None, root: Path) -> tuple[float, float, float]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=2, help="runs of each kind (default 2)")
-    repeats = parser.parse_args().repeats
-    if repeats < 1:
-        parser.error(f"argument --repeats: {repeats} must be >= 1")
+    repeats = parse_repeats(__doc__.splitlines()[0], 2, "runs of each kind")
     kinds = {"Dask defaults": {}, "campaign settings": None}
     overheads: dict[str, list[float]] = {kind: [] for kind in kinds}
     with tempfile.TemporaryDirectory(prefix="bench_overhead_") as tmp:
