@@ -182,6 +182,19 @@ def test_compiled_kernels_equal_the_interpreted_ones_at_random_states() -> None:
             kernels.potentiometer_update(pot, 50.0, float(command), 10.0)
 
 
+def test_compiled_references_equal_the_interpreted_ones_to_the_bit() -> None:
+    """The maneuver references enter every FL command: tau**3 (libm's pow interpreted, numba's
+    repeated product compiled) once made x_ref differ by an ulp and a failure sentence by a digit."""
+    compiled = batch.compiled_kernels()
+    rng = np.random.default_rng(12)
+    for start, end, duration, t0, t in zip(rng.uniform(-3000, 3000, 500), rng.uniform(-3000, 3000, 500),
+                                           rng.uniform(1.0, 60000.0, 500), rng.uniform(0.0, 100.0, 500),
+                                           rng.uniform(-100.0, 60000.0, 500), strict=True):
+        for name in ("quintic_reference", "cubic_reference"):
+            args = (float(start), float(end), float(duration), float(t0), float(t))
+            assert getattr(compiled, name)(*args) == getattr(kernels, name)(*args), (name, args)
+
+
 def test_a_case_without_an_equilibrium_is_a_result_not_an_exception() -> None:
     heavy = Scenario(tether=TetherParameters(subsatellite_mass_kg=20000.0))
     summaries = batch.simulate_many([Scenario(), heavy])

@@ -25,7 +25,7 @@ import math
 from typing import NamedTuple
 
 from edt_tether.model.errors import StraightTetherError
-from edt_tether.model.kernels import arc_alpha, concave_root
+from edt_tether.model.kernels import arc_alpha, concave_root, guess_sin_cos
 
 _PI = math.pi
 
@@ -89,7 +89,8 @@ def solve_arc_alpha(chord_m: float, load_n_m: float, length_m: float, stiffness_
     StraightTetherError
         If the tension would exceed ``max_tension_n``.
     """
-    alpha = arc_alpha(chord_m, load_n_m, length_m, stiffness_n, max_tension_n, alpha_guess_rad)[0]
+    alpha = arc_alpha(chord_m, load_n_m, length_m, stiffness_n, max_tension_n, alpha_guess_rad,
+                      *guess_sin_cos(alpha_guess_rad))[0]
     if alpha < 0.0:
         raise StraightTetherError(straight_tether_message(chord_m, load_n_m, length_m, max_tension_n))
     return alpha

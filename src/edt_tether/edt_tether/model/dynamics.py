@@ -186,8 +186,9 @@ class TetherModel:
                             ("y_dot_m_s", y_dot_m_s), ("res_total_ohm", res_total_ohm)):
             if not math.isfinite(value):
                 raise NonFiniteStateError(f"{name} = {value!r} is not finite")
+        guess = self._alpha_guess
         emf, current, sign, alpha, sin_a, cos_a, tension, status = kernels.tether_arc(
-            self.constants, x_m, y_m, res_total_ohm, self._alpha_guess)
+            self.constants, x_m, y_m, res_total_ohm, guess, *kernels.guess_sin_cos(guess))
         if status != kernels.OK:
             raise self.error(status, x_m, y_m, res_total_ohm)
         self._alpha_guess = alpha

@@ -204,18 +204,40 @@ def emf_v(c: ModelConstants, x_m: float, y_m: float) -> float:
     return c.b0_omega * (c.orbit_radius_m * x_m + c.quadratic * (x_m * x_m + y_m * y_m))
 
 
+def guess_sin_cos(guess_rad: float) -> tuple[float, float]:
+    """(sin, cos) of a warm start; NaN for a non-finite one, which :func:`warm_concave_root`
+    replaces by pi as any guess outside its bracket (Python's math.sin raises on inf)."""
+    if math.isfinite(guess_rad):
+        return math.sin(guess_rad), math.cos(guess_rad)
+    return math.nan, math.nan
+
+
 def concave_root(length: float, chord: float, alpha_min: float, alpha_low: float,
                  guess: float) -> tuple[float, float, float]:
-    """Root in (alpha_low, pi) of the concave g(a) = L sin(a) - d (a - alpha_min), with sin and cos.
+    """Root in (alpha_low, pi) of the concave g(a) = L sin(a) - d (a - alpha_min), with sin and cos
+    (:func:`warm_concave_root` from ``guess``)."""
+    sin_guess, cos_guess = guess_sin_cos(guess)
+    return warm_concave_root(length, chord, alpha_min, alpha_low, guess, sin_guess, cos_guess)
+
+
+def warm_concave_root(length: float, chord: float, alpha_min: float, alpha_low: float, guess: float,
+                      sin_guess: float, cos_guess: float) -> tuple[float, float, float]:
+    """Root in (alpha_low, pi) of the concave g(a) = L sin(a) - d (a - alpha_min), with sin and cos,
+    from ``guess`` and its sine and cosine (a guess outside the bracket starts from pi).
 
     Safeguarded Halley iteration (g'' = -L sin a is free): from a warm start two iterations
     reach round-off. The step that ends the iteration is below 1e-9 relative, so its error
     (~step^3) is far below an ulp, and sin and cos of the root follow from those of the last
-    iterate by the angle-sum formula to the same accuracy.
+    iterate by the angle-sum formula to the same accuracy. Those of a previous root are
+    therefore as good a start as sin and cos of it evaluated again: the integrator's stages
+    pass them on (:func:`rk4_advance`), which saves two of a stage's four trigonometric calls.
     """
-    alpha = guess if alpha_low < guess < PI else PI
-    sin_a = math.sin(alpha)
-    cos_a = math.cos(alpha)
+    if alpha_low < guess < PI:
+        alpha, sin_a, cos_a = guess, sin_guess, cos_guess
+    else:
+        alpha = PI
+        sin_a = math.sin(alpha)
+        cos_a = math.cos(alpha)
     for _ in range(_MAX_ROOT_ITERATIONS):
         residual = length * sin_a - chord * (alpha - alpha_min)
         slope = length * cos_a - chord
@@ -254,9 +276,11 @@ def inverse_sinc_guess(ratio: float) -> float:
 
 
 def arc_alpha(chord_m: float, load_n_m: float, length_m: float, stiffness_n: float,
-              max_tension_n: float, guess_rad: float) -> tuple[float, float, float]:
+              max_tension_n: float, guess_rad: float, sin_guess: float,
+              cos_guess: float) -> tuple[float, float, float]:
     """(alpha, sin alpha, cos alpha) of the arc of Eqs. (7), (11), (20), (21); alpha = -1 if
-    the tension would exceed ``max_tension_n`` (near-straight tether).
+    the tension would exceed ``max_tension_n`` (near-straight tether). The warm start is
+    ``guess_rad`` with its sine and cosine (:func:`warm_concave_root`).
 
     With alpha_min = k L / (2 EA), T = k L / (2 (alpha - alpha_min)) and Eq. (21) becomes
     g(alpha) = L sin(alpha) - d (alpha - alpha_min) = 0 (module docstring of
@@ -266,7 +290,8 @@ def arc_alpha(chord_m: float, load_n_m: float, length_m: float, stiffness_n: flo
     alpha_low = alpha_min + load_n_m * length_m / (2.0 * max_tension_n)
     if not alpha_low < PI:
         return -1.0, 0.0, 0.0
-    alpha, sin_a, cos_a = concave_root(length_m, chord_m, alpha_min, alpha_min, guess_rad)
+    alpha, sin_a, cos_a = warm_concave_root(length_m, chord_m, alpha_min, alpha_min, guess_rad,
+                                            sin_guess, cos_guess)
     if alpha <= alpha_low:
         return -1.0, 0.0, 0.0
     return alpha, sin_a, cos_a
@@ -289,16 +314,19 @@ def tether_load(c: ModelConstants, x_m: float, y_m: float,
     return emf, current, sign, load, OK
 
 
-def tether_arc(c: ModelConstants, x_m: float, y_m: float, res_total_ohm: float,
-               guess_rad: float) -> tuple[float, float, float, float, float, float, float, int]:
-    """(EMF, I, sgn I, alpha, sin alpha, cos alpha, T, status): current and arc at a position."""
+def tether_arc(c: ModelConstants, x_m: float, y_m: float, res_total_ohm: float, guess_rad: float,
+               sin_guess: float, cos_guess: float
+               ) -> tuple[float, float, float, float, float, float, float, int]:
+    """(EMF, I, sgn I, alpha, sin alpha, cos alpha, T, status): current and arc at a position,
+    from the warm start ``guess_rad`` and its sine and cosine (returned for a model event)."""
     emf, current, sign, load, status = tether_load(c, x_m, y_m, res_total_ohm)
     if status != OK:
-        return emf, current, sign, guess_rad, 0.0, 0.0, 0.0, status
+        return emf, current, sign, guess_rad, sin_guess, cos_guess, 0.0, status
     chord = math.sqrt(x_m * x_m + y_m * y_m)
-    alpha, sin_a, cos_a = arc_alpha(chord, load, c.length_m, c.stiffness_n, c.max_tension_n, guess_rad)
+    alpha, sin_a, cos_a = arc_alpha(chord, load, c.length_m, c.stiffness_n, c.max_tension_n, guess_rad,
+                                    sin_guess, cos_guess)
     if alpha < 0.0:
-        return emf, current, sign, guess_rad, 0.0, 0.0, 0.0, STRAIGHT_TETHER
+        return emf, current, sign, guess_rad, sin_guess, cos_guess, 0.0, STRAIGHT_TETHER
     tension = load * c.length_m / (2.0 * (alpha - load * c.length_m / (2.0 * c.stiffness_n)))
     return emf, current, sign, alpha, sin_a, cos_a, tension, OK
 
@@ -320,12 +348,26 @@ def arc_accelerations(c: ModelConstants, x_m: float, y_m: float, x_dot_m_s: floa
 
 def accelerations(c: ModelConstants, x_m: float, y_m: float, x_dot_m_s: float, y_dot_m_s: float,
                   res_total_ohm: float, guess_rad: float) -> tuple[float, float, float, int]:
-    """(x_A_ddot, y_A_ddot, alpha, status): Eqs. (30)-(31) in m/s^2; alpha is the next warm start."""
-    _, _, sign, alpha, sin_a, cos_a, tension, status = tether_arc(c, x_m, y_m, res_total_ohm, guess_rad)
+    """(x_A_ddot, y_A_ddot, alpha, status): Eqs. (30)-(31) in m/s^2; alpha is the next warm start
+    (:func:`warm_accelerations` from ``guess_rad``)."""
+    sin_guess, cos_guess = guess_sin_cos(guess_rad)
+    ax, ay, alpha, _, _, status = warm_accelerations(c, x_m, y_m, x_dot_m_s, y_dot_m_s, res_total_ohm,
+                                                     guess_rad, sin_guess, cos_guess)
+    return ax, ay, alpha, status
+
+
+def warm_accelerations(c: ModelConstants, x_m: float, y_m: float, x_dot_m_s: float, y_dot_m_s: float,
+                       res_total_ohm: float, guess_rad: float, sin_guess: float,
+                       cos_guess: float) -> tuple[float, float, float, float, float, int]:
+    """(x_A_ddot, y_A_ddot, alpha, sin alpha, cos alpha, status): Eqs. (30)-(31) in m/s^2 from the
+    warm start ``guess_rad`` and its sine and cosine; alpha with its sine and cosine is the next
+    warm start (the given one on a model event)."""
+    _, _, sign, alpha, sin_a, cos_a, tension, status = tether_arc(c, x_m, y_m, res_total_ohm, guess_rad,
+                                                                  sin_guess, cos_guess)
     if status != OK:
-        return 0.0, 0.0, guess_rad, status
+        return 0.0, 0.0, guess_rad, sin_guess, cos_guess, status
     ax, ay = arc_accelerations(c, x_m, y_m, x_dot_m_s, y_dot_m_s, sign, sin_a, cos_a, tension)
-    return ax, ay, alpha, OK
+    return ax, ay, alpha, sin_a, cos_a, OK
 
 
 def rk4_advance(c: ModelConstants, x_m: float, x_dot_m_s: float, y_m: float, y_dot_m_s: float,
@@ -340,23 +382,29 @@ def rk4_advance(c: ModelConstants, x_m: float, x_dot_m_s: float, y_m: float, y_d
     h = duration_s / steps
     half = 0.5 * h
     x, xd, y, yd = x_m, x_dot_m_s, y_m, y_dot_m_s
+    # each stage starts from the previous stage's root, with its sine and cosine
+    sin_g, cos_g = guess_sin_cos(guess_rad)
     for _ in range(steps):
-        a1x, a1y, guess_rad, status = accelerations(c, x, y, xd, yd, res_total_ohm, guess_rad)
+        a1x, a1y, guess_rad, sin_g, cos_g, status = warm_accelerations(c, x, y, xd, yd, res_total_ohm,
+                                                                       guess_rad, sin_g, cos_g)
         if status != OK:
             return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, x, y
         v2x, v2y = xd + half * a1x, yd + half * a1y
         p2x, p2y = x + half * xd, y + half * yd
-        a2x, a2y, guess_rad, status = accelerations(c, p2x, p2y, v2x, v2y, res_total_ohm, guess_rad)
+        a2x, a2y, guess_rad, sin_g, cos_g, status = warm_accelerations(
+            c, p2x, p2y, v2x, v2y, res_total_ohm, guess_rad, sin_g, cos_g)
         if status != OK:
             return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p2x, p2y
         v3x, v3y = xd + half * a2x, yd + half * a2y
         p3x, p3y = x + half * v2x, y + half * v2y
-        a3x, a3y, guess_rad, status = accelerations(c, p3x, p3y, v3x, v3y, res_total_ohm, guess_rad)
+        a3x, a3y, guess_rad, sin_g, cos_g, status = warm_accelerations(
+            c, p3x, p3y, v3x, v3y, res_total_ohm, guess_rad, sin_g, cos_g)
         if status != OK:
             return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p3x, p3y
         v4x, v4y = xd + h * a3x, yd + h * a3y
         p4x, p4y = x + h * v3x, y + h * v3y
-        a4x, a4y, guess_rad, status = accelerations(c, p4x, p4y, v4x, v4y, res_total_ohm, guess_rad)
+        a4x, a4y, guess_rad, sin_g, cos_g, status = warm_accelerations(
+            c, p4x, p4y, v4x, v4y, res_total_ohm, guess_rad, sin_g, cos_g)
         if status != OK:
             return x_m, x_dot_m_s, y_m, y_dot_m_s, guess_rad, status, p4x, p4y
         x += h * (xd + 2.0 * v2x + 2.0 * v3x + v4x) / 6.0
@@ -430,12 +478,16 @@ def quintic_reference(start_m: float, end_m: float, duration_s: float, start_tim
     .. math:: x_{Ad} = x_0 + (x_1 - x_0)(10\\tau^3 - 15\\tau^4 + 6\\tau^5),\\quad
               \\tau = (t - t_0)/T_m \\in [0, 1]
     """
+    # Powers as products: Python's float ** int is libm's pow (one rounding), numba's repeated
+    # multiplication; tau**3 differed by an ulp between simulate() and the compiled batch.
     tau = min(max((time_s - start_time_s) / duration_s, 0.0), 1.0)
+    tau2 = tau * tau
+    rest = 1.0 - tau
     span = end_m - start_m
-    shape = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-    slope = 30.0 * tau**2 * (1.0 - tau) ** 2
-    curvature = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return (start_m + span * shape, span * slope / duration_s, span * curvature / duration_s**2)
+    shape = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2)
+    slope = 30.0 * tau2 * (rest * rest)
+    curvature = 60.0 * tau * rest * (1.0 - 2.0 * tau)
+    return (start_m + span * shape, span * slope / duration_s, span * curvature / (duration_s * duration_s))
 
 
 def cubic_reference(start_m: float, end_m: float, duration_s: float, start_time_s: float,
@@ -452,7 +504,7 @@ def cubic_reference(start_m: float, end_m: float, duration_s: float, start_time_
     tau = min(max(elapsed / duration_s, 0.0), 1.0)
     span = end_m - start_m
     return (start_m + span * tau * tau * (3.0 - 2.0 * tau), span * 6.0 * tau * (1.0 - tau) / duration_s,
-            span * 6.0 * (1.0 - 2.0 * tau) / duration_s**2 if inside else 0.0)
+            span * 6.0 * (1.0 - 2.0 * tau) / (duration_s * duration_s) if inside else 0.0)
 
 
 def reference_point(law: LawSettings, time_s: float) -> tuple[float, float, float]:
@@ -513,8 +565,10 @@ def fl_required_load(c: ModelConstants, law: LawSettings, state: LawState, ref_x
     sign = 1.0 if emf_v(c, x_m, y_m) > 0.0 else -1.0
     if not law.implicit:
         res_total = max(state.previous_res_u_ohm, 0.0) + c.res_i_ohm
+        guess = state.alpha_guess_rad
+        sin_guess, cos_guess = guess_sin_cos(guess)
         _, current, _, alpha, sin_a, cos_a, arc_tension, status = tether_arc(
-            c, x_m, y_m, res_total, state.alpha_guess_rad)
+            c, x_m, y_m, res_total, guess, sin_guess, cos_guess)
         if status != OK:
             return 0.0, 0.0, state.alpha_guess_rad, status, res_total
         lever = x_m * cos_a - y_m * sin_a * sign
