@@ -56,7 +56,8 @@ def compiled_kernels() -> types.SimpleNamespace:
 
     ``inline="always"`` (numba IR inlining, no fast-math: the arithmetic and its bits stay
     the interpreted kernels', tests/integration/test_batch.py): a Fig.-8-length case took 5.8
-    (linear) and 8.8 ms (FL) as calls, 3.3 and 6.0 ms inlined. The price is the first
+    (linear) and 8.8 ms (FL) as calls, 3.3 and 6.0 ms inlined (2.3-2.6 and 4.8-5.1 ms since
+    RK4's stages pass the root's sine and cosine on, kernels.warm_concave_root). The price is the first
     compile, once per kernel change and host (numba's cache keeps it): 52 s for the one entry
     point of :func:`run` and :func:`run_recorded` (122 s when each had its own, since inlining
     copies the whole closed loop into each). RK4's four stages from one call site in a loop
