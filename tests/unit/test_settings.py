@@ -106,6 +106,23 @@ def test_scenario_values_refuse_wrong_shapes_naming_the_key(values: dict, messag
     assert str(info.value).startswith("file s.yaml: ") and message in str(info.value)
 
 
+@pytest.mark.parametrize(("values", "message"), [
+    # found by tests/integration/test_bad_inputs.py's fuzzing: a TypeError traceback before
+    ({"duration_s": {"": 0, ".": 0}},
+     "key 'duration_s.': a key and each of its dotted parts must not be empty"),
+    ({"duration_s": 5, "duration_s.x": 1},
+     "key 'duration_s' is given both as a value and as a mapping (with 'duration_s.x')"),
+    ({"duration_s.x": 1, "duration_s": 5}, "key 'duration_s' is given both as a value and as a mapping"),
+    ({"tether": {"subsatellite_mass_kg": 30}, "tether.subsatellite_mass_kg": 31},
+     "key 'tether.subsatellite_mass_kg' is given twice"),
+    ({"": 1}, "key '': a key and each of its dotted parts must not be empty"),
+])
+def test_ambiguous_keys_are_refused_naming_the_key(values: dict, message: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        Scenario.from_dict(values, "file s.yaml: ")
+    assert str(info.value) == f"file s.yaml: {message}"
+
+
 def test_the_run_length_is_bounded() -> None:
     with pytest.raises(ParameterError, match="duration_s = 1e\\+08 s is 10000000 control steps of 10 s; "
                        "at most 1000000 are allowed"):

@@ -231,7 +231,11 @@ def scenario_from_args(args: argparse.Namespace, flags: dict[str, str]):
     from edt_tether.settings import flatten
 
     source = getattr(args, "scenario", None)
-    values: dict[str, Any] = flatten(load_scenario_file(source)) if source else {}
+    document = load_scenario_file(source) if source else {}
+    try:
+        values: dict[str, Any] = flatten(document)
+    except ParameterError as error:  # an empty or doubled key, named with the file
+        raise ParameterError(_named(str(error), {}, source)) from None
     file_keys = set(values)
     given = {}
     for flag, key in flags.items():

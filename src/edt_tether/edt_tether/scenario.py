@@ -96,7 +96,11 @@ class Scenario:
         """
         if not isinstance(values, Mapping):
             raise ParameterError(f"{where}a scenario must be a mapping of scenario keys, got {values!r}")
-        flat = validate_scenario_values(nest(flatten(values)), where)
+        try:
+            shaped = nest(flatten(values))
+        except ParameterError as error:
+            raise ParameterError(f"{where}{error}") from None
+        flat = validate_scenario_values(shaped, where)
         nested = nest(flat)
         try:
             if "tether" in nested:

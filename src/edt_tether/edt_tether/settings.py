@@ -338,26 +338,49 @@ def setting(key: str) -> Setting:
 
 
 def flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested mappings -> dotted keys (``{"tether": {"a": 1}}`` -> ``{"tether.a": 1}``)."""
+    """Nested mappings -> dotted keys (``{"tether": {"a": 1}}`` -> ``{"tether.a": 1}``).
+
+    Raises
+    ------
+    ParameterError
+        For a key that is not a string, is empty or has an empty dotted part, and for one
+        given twice (``tether.a`` and ``tether: {a: ...}``), naming it.
+    """
     flat: dict[str, Any] = {}
     for key, value in values.items():
         if not isinstance(key, str):
             raise ParameterError(f"key {prefix}{key!r} must be a string")
-        if isinstance(value, Mapping):
-            flat.update(flatten(value, f"{prefix}{key}."))
-        else:
-            flat[f"{prefix}{key}"] = value
+        name = f"{prefix}{key}"
+        if "" in key.split("."):
+            raise ParameterError(f"key {name!r}: a key and each of its dotted parts must not be empty")
+        items = flatten(value, f"{name}.") if isinstance(value, Mapping) else {name: value}
+        for dotted, leaf in items.items():
+            if dotted in flat:
+                raise ParameterError(f"key {dotted!r} is given twice")
+            flat[dotted] = leaf
     return flat
 
 
 def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Dotted keys -> nested mappings (the scenario file's layout)."""
+    """Dotted keys -> nested mappings (the scenario file's layout).
+
+    Raises
+    ------
+    ParameterError
+        If a key is both a value and the parent of others (``duration_s`` and
+        ``duration_s.x``), naming it.
+    """
     nested: dict[str, Any] = {}
     for name, value in flat.items():
         *parents, leaf = name.split(".")
         level = nested
-        for parent in parents:
+        for depth, parent in enumerate(parents):
             level = level.setdefault(parent, {})
+            if not isinstance(level, dict):
+                raise ParameterError(f"key {'.'.join(parents[:depth + 1])!r} is given both as a value and as "
+                                     f"a mapping (with {name!r})")
+        if isinstance(level.get(leaf), dict):
+            raise ParameterError(f"key {name!r} is given both as a value and as a mapping")
         level[leaf] = value
     return nested
 
