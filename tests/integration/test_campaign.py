@@ -251,6 +251,7 @@ def test_an_existing_cluster_gives_the_same_results(local_run: Path, tmp_path: P
 BAD_SPECS = [
     ({"colour": 1}, "unknown SPEC key 'colour'"),
     ({"base": {"tether": {"mass": 30}}}, "base.tether.mass: unknown scenario key"),
+    ({"base": {"duration_s": {"": 0}}}, "base.duration_s.: a key and each of its dotted parts must not"),
     ({"base": {"quadrant": 3.0}}, "base.quadrant = 3.0 must be one of 3, 4"),
     ({"base": {"duration_s": "1.0e9"}}, "base.duration_s = '1.0e9' must be a number"),
     ({"grid": {"quadrant": []}}, "grid.quadrant is an empty list"),

@@ -109,13 +109,13 @@ def test_scenario_values_refuse_wrong_shapes_naming_the_key(values: dict, messag
 @pytest.mark.parametrize(("values", "message"), [
     # found by tests/integration/test_bad_inputs.py's fuzzing: a TypeError traceback before
     ({"duration_s": {"": 0, ".": 0}},
-     "key 'duration_s.': a key and each of its dotted parts must not be empty"),
+     "duration_s.: a key and each of its dotted parts must not be empty"),
     ({"duration_s": 5, "duration_s.x": 1},
-     "key 'duration_s' is given both as a value and as a mapping (with 'duration_s.x')"),
-    ({"duration_s.x": 1, "duration_s": 5}, "key 'duration_s' is given both as a value and as a mapping"),
+     "duration_s: given both as a value and as a mapping (with duration_s.x)"),
+    ({"duration_s.x": 1, "duration_s": 5}, "duration_s: given both as a value and as a mapping"),
     ({"tether": {"subsatellite_mass_kg": 30}, "tether.subsatellite_mass_kg": 31},
-     "key 'tether.subsatellite_mass_kg' is given twice"),
-    ({"": 1}, "key '': a key and each of its dotted parts must not be empty"),
+     "tether.subsatellite_mass_kg: given twice (as a dotted key and inside a mapping)"),
+    ({"": 1}, "(empty key): a key and each of its dotted parts must not be empty"),
 ])
 def test_ambiguous_keys_are_refused_naming_the_key(values: dict, message: str) -> None:
     with pytest.raises(ParameterError) as info:

@@ -352,11 +352,12 @@ def flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
             raise ParameterError(f"key {prefix}{key!r} must be a string")
         name = f"{prefix}{key}"
         if "" in key.split("."):
-            raise ParameterError(f"key {name!r}: a key and each of its dotted parts must not be empty")
+            raise ParameterError(f"{name or '(empty key)'}: a key and each of its dotted parts must not be "
+                                 "empty")
         items = flatten(value, f"{name}.") if isinstance(value, Mapping) else {name: value}
         for dotted, leaf in items.items():
             if dotted in flat:
-                raise ParameterError(f"key {dotted!r} is given twice")
+                raise ParameterError(f"{dotted}: given twice (as a dotted key and inside a mapping)")
             flat[dotted] = leaf
     return flat
 
@@ -377,10 +378,10 @@ def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
         for depth, parent in enumerate(parents):
             level = level.setdefault(parent, {})
             if not isinstance(level, dict):
-                raise ParameterError(f"key {'.'.join(parents[:depth + 1])!r} is given both as a value and as "
-                                     f"a mapping (with {name!r})")
+                parent_key = ".".join(parents[:depth + 1])
+                raise ParameterError(f"{parent_key}: given both as a value and as a mapping (with {name})")
         if isinstance(level.get(leaf), dict):
-            raise ParameterError(f"key {name!r} is given both as a value and as a mapping")
+            raise ParameterError(f"{name}: given both as a value and as a mapping")
         level[leaf] = value
     return nested
 
