@@ -87,21 +87,15 @@ lint: venv
 # the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
 # the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
 # nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against
-# 5 min 8 s for this order). Beside them too, the clean colcon build of the workspace's build
-# base that test_install_tree would otherwise make on a worker (44 s on one core on a fresh
-# clone, 6 s incremental after: tests/system/colcon_workspace.py). Both at nice 19, so that the
-# realtime runs keep the CPU they ask for.
+# 5 min 8 s for this order).
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	mkdir -p log
-	nice -n 19 $(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')" \
+	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')" \
 		> log/numba-warm.txt 2>&1 & warm=$$!; \
-	nice -n 19 $(VPY) tests/system/colcon_workspace.py > log/colcon-prebuild.txt 2>&1 & prebuild=$$!; \
 	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system; status=$$?; \
-	wait $$warm || status=1; cat log/numba-warm.txt; \
-	wait $$prebuild || echo "colcon prebuild failed (log/colcon-prebuild.txt): test_install_tree builds again"; \
-	exit $$status
+	wait $$warm || status=1; cat log/numba-warm.txt; exit $$status
 	$(ROS_ENV) $(VPY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" \
 		tests/system tests/unit tests/integration
 
