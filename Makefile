@@ -87,7 +87,11 @@ lint: venv
 # the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
 # the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
 # nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against
-# 5 min 8 s for this order).
+# 5 min 8 s for this order). Measured and not adopted (2026-12-20): test_install_tree's clean
+# colcon build (44 s of an xdist worker on a fresh clone) made ahead beside the realtime runs, with
+# the compile, both at nice 19: a fresh clone's ./.ci/run took 5 min 32 s (the compile 76 s beside
+# the build instead of ~60 s; before, 5 min 8 s and 5 min 43 s), and with the compile at nice 10 a
+# realtime maneuver missed its target (both cores busy: the realtime runs need one free).
 TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
