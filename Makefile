@@ -81,9 +81,12 @@ lint: venv
 # launcher's observer waits for every sample the nodes report written, so two of them side by
 # side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
 # `serial`: wall-clock deadlines every 10 ms) run first, one at a time, while numba compiles
-# the batch kernel's entry point beside them (43-54 s alone on a fresh clone, 66 s beside them,
-# under 1 s from its cache; a test that needs the kernel would wait on its file lock,
-# edt_tether.batch._compile_lock). They leave a core mostly idle: a fresh clone saves ~20 s, and
+# the batch kernel's two entry points beside them (run_table 43-54 s alone on a fresh clone,
+# 66 s beside them; polish_rest_point, the equilibria of each case, 17 s more since
+# 2026-12-20: before, the first tests that prepared cases compiled it on the xdist workers, two
+# Dask workers of test_campaign at once; under 1 s from the cache; a test that needs a kernel
+# would wait on its file lock, edt_tether.batch._compile_lock). They leave a core mostly idle:
+# a fresh clone saves ~20 s, and
 # the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
 # the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
 # nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against

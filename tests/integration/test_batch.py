@@ -195,6 +195,23 @@ def test_compiled_references_equal_the_interpreted_ones_to_the_bit() -> None:
             assert getattr(compiled, name)(*args) == getattr(kernels, name)(*args), (name, args)
 
 
+def test_compiled_polish_gives_the_interpreted_equilibria_to_the_bit() -> None:
+    """batch.compiled_polish (the equilibria of every prepared case) against the interpreted
+    polish of ``edt simulate``, over the dispersed masses of a campaign."""
+    from edt_tether.model.equilibria import equilibrium_in_quadrant
+
+    solved = 0
+    for res_u_ohm in (5.0, 10.0, 30.0, 50.0, 80.0):
+        for quadrant in (3, 4):
+            for mass_kg in (27.0, 30.0, 33.0):
+                tether = TetherParameters(subsatellite_mass_kg=mass_kg)
+                interpreted = equilibrium_in_quadrant(res_u_ohm, quadrant, tether)
+                compiled = equilibrium_in_quadrant(res_u_ohm, quadrant, tether, batch.compiled_polish())
+                assert (compiled.x_m, compiled.y_m) == (interpreted.x_m, interpreted.y_m), res_u_ohm
+                solved += 1
+    assert solved == 30
+
+
 def test_a_case_without_an_equilibrium_is_a_result_not_an_exception() -> None:
     heavy = Scenario(tether=TetherParameters(subsatellite_mass_kg=20000.0))
     summaries = batch.simulate_many([Scenario(), heavy])

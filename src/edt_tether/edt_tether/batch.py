@@ -118,6 +118,19 @@ def compiled_run_table() -> Callable[..., None]:
     return run_table
 
 
+@functools.cache
+def compiled_polish() -> Callable[..., tuple[float, float, float, float, int]]:
+    """The compiled :func:`edt_tether.model.kernels.polish_rest_point` (the second entry point:
+    the equilibria of :func:`prepare`), compiled (17 s here) or loaded under :func:`_compile_lock`,
+    so that a campaign's workers on a fresh host do not each compile it at their first case."""
+    from edt_tether.model.dynamics import model_constants
+
+    polish = compiled_kernels().polish_rest_point
+    with _compile_lock():
+        polish(model_constants(TetherParameters()), 50.0, 1000.0, -3000.0, 0)
+    return polish
+
+
 class PreparedCase(NamedTuple):
     """A case's kernel inputs, and what its summary needs besides the outcome."""
 
@@ -133,7 +146,7 @@ class PreparedCase(NamedTuple):
 @functools.lru_cache(maxsize=4096)
 def _equilibrium(res_u_ohm: float, quadrant: int, tether: TetherParameters) -> Equilibrium:
     """:func:`equilibrium_in_quadrant` with the compiled polish (cached)."""
-    return equilibrium_in_quadrant(res_u_ohm, quadrant, tether, compiled_kernels().polish_rest_point)
+    return equilibrium_in_quadrant(res_u_ohm, quadrant, tether, compiled_polish())
 
 
 def _build(scenario: Scenario) -> ScenarioSetup:
@@ -303,14 +316,16 @@ def run_recorded(cases: Sequence[PreparedCase],
 
 
 def warm_compiled() -> float:
-    """:func:`compiled_run_table` (the kernels' one entry point, of :func:`run` and
-    :func:`run_recorded`); returns the seconds it took.
+    """:func:`compiled_run_table` (the kernels' entry point of :func:`run` and
+    :func:`run_recorded`) and :func:`compiled_polish` (of :func:`prepare`'s equilibria); returns
+    the seconds it took.
 
     ``make test`` runs it beside its realtime tests, before its two xdist workers; a campaign
     worker runs it at its warm-up.
     """
     started = time.perf_counter()
     compiled_run_table()
+    compiled_polish()
     return time.perf_counter() - started
 
 
