@@ -136,11 +136,18 @@ def _value(key: str) -> st.SearchStrategy:
 _FUZZED = [k for k in SCENARIO if k not in ("duration_s", "control_period_s")]
 
 
+def _not_a_long_run(value) -> bool:
+    """Junk for duration_s that is not a valid long duration: _JUNK's integers and floats reach
+    1e6 s, and with a fuzzed substep_s of 1e-3 s such a file ran for minutes (seen once, in a
+    fresh clone's CI run: 10^5 periods of 10^4 RK4 steps each)."""
+    return isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 100.0
+
+
 @st.composite
 def scenario_documents(draw) -> dict:
     keys = draw(st.lists(st.sampled_from(_FUZZED), max_size=6, unique=True))
     flat = {key: draw(_value(key)) for key in keys}
-    flat["duration_s"] = draw(st.one_of(st.sampled_from([20.0, 50.0, 30]), _JUNK))
+    flat["duration_s"] = draw(st.one_of(st.sampled_from([20.0, 50.0, 30]), _JUNK.filter(_not_a_long_run)))
     flat["control_period_s"] = draw(st.sampled_from([10.0, 5.0, 0.0, "10", None]))
     if draw(st.booleans()):
         flat[draw(st.sampled_from(["colour", "tether.colour", "launch_mode"]))] = 1
