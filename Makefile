@@ -81,11 +81,13 @@ lint: venv
 # launcher's observer waits for every sample the nodes report written, so two of them side by
 # side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
 # `serial`: wall-clock deadlines every 10 ms) run first, one at a time, while numba compiles
-# the batch kernel's two entry points beside them (run_table 43-54 s alone on a fresh clone,
-# 66 s beside them; polish_rest_point, the equilibria of each case, 17 s more since
-# 2026-12-20: before, the first tests that prepared cases compiled it on the xdist workers, two
-# Dask workers of test_campaign at once; under 1 s from the cache; a test that needs a kernel
-# would wait on its file lock, edt_tether.batch._compile_lock). They leave a core mostly idle:
+# the batch kernel's entry point run_table beside them (43-54 s alone on a fresh clone, 63-66 s
+# beside them, under 1 s from the cache). The second entry point, polish_rest_point (the
+# equilibria of each prepared case, 17 s), is compiled by the first xdist test that needs it,
+# under the same file lock (edt_tether.batch._compile_lock): the others wait instead of each
+# compiling it, as two Dask workers of test_campaign and a worker did at once before
+# 2026-12-20. Compiling it here too made this phase 78 s on a fresh clone, for no gain
+# measured beside the host's noise (./.ci/run 5 min 38 s). They leave a core mostly idle:
 # a fresh clone saves ~20 s, and
 # the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
 # the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
@@ -99,7 +101,7 @@ TEST_WORKERS ?= 2
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	mkdir -p log
-	$(VPY) -c "from edt_tether.batch import warm_compiled; print(f'numba kernel ready in {warm_compiled():.0f} s')" \
+	$(VPY) -c "import time; from edt_tether.batch import compiled_run_table as c; t = time.perf_counter(); c(); print(f'numba run_table ready in {time.perf_counter() - t:.0f} s')" \
 		> log/numba-warm.txt 2>&1 & warm=$$!; \
 	$(ROS_ENV) $(VPY) -m pytest -q -m serial tests/system; status=$$?; \
 	wait $$warm || status=1; cat log/numba-warm.txt; exit $$status

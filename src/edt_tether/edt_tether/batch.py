@@ -320,8 +320,8 @@ def warm_compiled() -> float:
     :func:`run_recorded`) and :func:`compiled_polish` (of :func:`prepare`'s equilibria); returns
     the seconds it took.
 
-    ``make test`` runs it beside its realtime tests, before its two xdist workers; a campaign
-    worker runs it at its warm-up.
+    A campaign worker runs it at its warm-up. (``make test`` compiles only
+    :func:`compiled_run_table` beside its realtime tests: the Makefile says why.)
     """
     started = time.perf_counter()
     compiled_run_table()
