@@ -140,12 +140,10 @@ def parse_repeats(description: str, default: int, what: str) -> int:
 def main() -> int:
     repeats = parse_repeats(__doc__.splitlines()[0], 3, "pairs of 1- and 2-worker runs")
     started = time.perf_counter()
-    warm_compiled()  # compile (or load) and load the machine code before timing
+    warm_compiled()  # compile (or load) both entry points and load the machine code before timing
     from edt_tether.batch import prepare
     from edt_tether.batch import run as run_batch
 
-    warm_case = prepare(parse_spec(fl_spec(1), check_cases=False).scenario(0))
-    run_batch([warm_case])
     print(f"numba kernels compiled or loaded in {time.perf_counter() - started:.1f} s (not timed below)")
 
     baseline_scenarios = []
