@@ -6,6 +6,7 @@
 - :mod:`~edt_tether.protocol.laws`: the controller's law installation (retarget, rebuild);
 - :mod:`~edt_tether.protocol.goals`: Maneuver goal acceptance, feedback values and verdict;
 - :mod:`~edt_tether.protocol.checks`: the field and stamp checks of incoming messages;
+- :mod:`~edt_tether.protocol.cdr`: the loop messages' CDR bytes read and written without rosidl;
 - :mod:`~edt_tether.protocol.status`: the bookkeeping behind a node's /diagnostics;
 - :mod:`~edt_tether.protocol.transitions`: lifecycle transition availability;
 - :mod:`~edt_tether.protocol.supervision`: edt launch's supervision policy (exits, respawns,
