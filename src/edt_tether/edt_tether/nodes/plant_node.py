@@ -288,6 +288,8 @@ class PlantNode(ManagedNode):
         self._publish_clock(msg.header.stamp)
         self._state_pub.publish(msg)
         edge = self._step in (0, self._final_step)
+        if edge:  # the first and last state look afresh: a reader may have matched since the last look
+            self._watch_viewers(fresh=True)
         if self._viewer_watched and self._viewer.due(time.monotonic(), force=edge):
             self._publish_views(msg)
 
@@ -301,10 +303,11 @@ class PlantNode(ManagedNode):
             return
         self._marker_pub.publish(marker)
 
-    def _watch_viewers(self) -> None:
-        """Whether anybody reads the viewer topics (checked every 0.1 s wall): nobody, no cost."""
+    def _watch_viewers(self, fresh: bool = False) -> None:
+        """Whether anybody reads the viewer topics (checked every 0.1 s wall, or now if ``fresh``):
+        nobody, no cost."""
         now = time.monotonic()
-        if now - self._last_viewer_check >= 0.1:
+        if fresh or now - self._last_viewer_check >= 0.1:
             self._last_viewer_check = now
             self._viewer_watched = (self._position_pub.get_subscription_count()
                                     + self._marker_pub.get_subscription_count()) > 0
