@@ -26,6 +26,7 @@ from edt_tether.nodes.common import (
 from edt_tether.scenario import Scenario
 from edt_tether.simulation import simulate
 from rcl_interfaces.msg import ParameterType
+from rclpy.serialization import serialize_message
 from system_harness import START_TIMEOUT_S, start_loop, wait_for_step, wait_until
 
 PERIOD_S = 10.0
@@ -79,6 +80,31 @@ def test_actuator_refuses_nan_inf_and_negative_commands(ros) -> None:
     assert (second.res_u_applied_ohm, second.res_u_commanded_ohm) == (30.0, 30.0)
     assert second.rejected_command_count == 3
     assert second.fault == ActuatorState.FAULT_INVALID_COMMAND
+
+
+def test_actuator_counts_and_drops_bytes_that_are_not_a_command(ros) -> None:
+    """The loop subscriptions take CDR bytes (protocol.cdr): bytes of another encapsulation, cut
+    short or with a string that is not UTF-8 are counted ``undecodable_messages`` and dropped;
+    the commands around them are applied as usual."""
+    ros.processes.start_node("actuator_node")
+    probe = ros.probe()
+    states = probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
+    diagnostics = probe.watch_diagnostics()
+    commands = probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
+    wait_until(lambda: commands.get_subscription_count() >= 1, START_TIMEOUT_S, "the actuator's subscription",
+               ros.processes)
+    commands.publish(_command(1, 20.0))
+    wait_until(lambda: len(states) >= 1, 10.0, "the ActuatorState of step 1")
+    valid = serialize_message(_command(2, 25.0, frame_id="\u00e9"))
+    not_utf8 = bytearray(valid)
+    not_utf8[16] = 0xFF  # the first byte of the frame_id (after encapsulation, stamp and length)
+    for junk in (b"\x00\x00" + valid[2:], valid[:30], bytes(not_utf8)):
+        commands.publish(junk)
+    commands.publish(_command(2, 30.0))
+    wait_until(lambda: len(states) >= 2, 10.0, "the ActuatorState of step 2")
+    wait_until(lambda: _diagnostic(diagnostics, "actuator_node", "undecodable_messages") == 3, 10.0,
+               "undecodable_messages = 3 on /diagnostics")
+    assert [(s.step, s.res_u_applied_ohm) for s in states] == [(1, 20.0), (2, 30.0)]
 
 
 @pytest.fixture(scope="module")

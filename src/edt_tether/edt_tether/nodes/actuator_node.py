@@ -52,12 +52,12 @@ from edt_tether.model.errors import ParameterError
 from edt_tether.nodes.common import (
     ACTUATOR_STATE_TOPIC,
     LOOP_PUB_QOS,
-    LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     FieldCheck,
     ManagedNode,
     StepSequence,
     Verdict,
+    loop_codec,
     run_node,
     stamp_matches,
     to_stamp,
@@ -139,14 +139,14 @@ class ActuatorNode(ManagedNode):
         self._fault = ActuatorState.FAULT_NONE
         self.diagnostics.period_s = values["diagnostics_period_s"]
         self.diagnostics.set(watchdog_active=False)
-        self._state_msg = ActuatorState()
+        self._state_codec = loop_codec(ActuatorState)
+        self._state_msg = self._state_codec.blank()
         self._state_pub = self.loop_writer = self.managed_publisher(ActuatorState, ACTUATOR_STATE_TOPIC,
                                                                     LOOP_PUB_QOS)
         # the first answer waits for the loop's next node (the plant) only: observers never delay it
         gated = self.join_gated(self._on_command, lambda msg: self._invalid_command(msg) is None,
                                 values["join_settle_s"], self._state_pub, 1)
-        self.managed_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.only_active(gated),
-                                  LOOP_SUB_QOS)
+        self.loop_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self.only_active(gated))
         self._report()
         self.get_logger().info(f"{scenario.actuator} actuator ready at {self._pot.applied_ohm:g} ohm")
 
@@ -228,12 +228,12 @@ class ActuatorNode(ManagedNode):
     def _publish(self, step: int, header: Any, commanded_ohm: float, out: ActuatorOutput,
                  fault: int) -> None:
         """ActuatorState ``step`` (``header`` copied) with the update's ``out``; diagnostics follow."""
-        state = self._state_msg  # one object, refilled: publish copies it (plant_node._publish_state)
+        state = self._state_msg  # one record, refilled and encoded (plant_node._publish_state)
         state.res_u_commanded_ohm, state.res_u_applied_ohm = commanded_ohm, out.res_u_applied_ohm
         state.range_limited, state.rate_limited = out.range_limited, out.rate_limited
         state.step, state.fault, state.rejected_command_count = step, fault, self._rejected
         state.header = header
-        self._state_pub.publish(state)
+        self._state_pub.publish(self._state_codec.encode(state))
         self._updated_step = step
         self.diagnostics.put(step=step, applied_ohm=out.res_u_applied_ohm,
                              infeasible_commands=self._pot.infeasible_count,

@@ -43,6 +43,7 @@ and never applied. Callbacks are wrapped so that no message can raise out of the
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import signal
@@ -79,6 +80,7 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     status_name,
 )
 from edt_tether.nodes.params import ConfigError, wildcard_defaults_text
+from edt_tether.protocol.cdr import Codec, MalformedMessage
 from edt_tether.protocol.checks import (  # noqa: F401 - re-exported for the nodes
     STAMP_TOLERANCE_NS,
     FieldCheck,
@@ -108,6 +110,13 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
+
+
+@functools.cache
+def loop_codec(msg_type: type) -> Codec:
+    """The CDR codec of a loop message type (one per type and process)."""
+    return Codec(msg_type)
+
 
 #: Environment variable choosing the executor (:func:`make_executor`): ``events`` or ``single``.
 EXECUTOR_VARIABLE = "EDT_EXECUTOR"
@@ -318,6 +327,25 @@ class ManagedNode(LifecycleNodeMixin, EdtNode):
         subscription = self.create_subscription(*args, **kwargs)
         self._entities.append((self.destroy_subscription, subscription))
         return subscription
+
+    def loop_subscription(self, msg_type: type, topic: str, callback: Callable[[Any], None]) -> Any:
+        """A managed subscription of a loop topic that takes the serialized bytes (``raw``) and
+        hands ``callback`` their :mod:`~edt_tether.protocol.cdr` record: rosidl's conversion of
+        each sample into a Python message is skipped (decision and measurement:
+        docs/ros.md, "What each lockstep step publishes"). Bytes that do not decode are counted
+        ``undecodable_messages``, said why and dropped."""
+        codec = loop_codec(msg_type)
+
+        def decoded(data: bytes) -> None:
+            try:
+                record = codec.decode(data)
+            except MalformedMessage as error:
+                self.reject("undecodable_messages", str(error))
+                return
+            callback(record)
+
+        decoded.__name__ = callback.__name__
+        return self.managed_subscription(msg_type, topic, decoded, LOOP_SUB_QOS, raw=True)
 
     def managed(self, entity: Any, destroy: Callable[[Any], Any]) -> Any:
         self._entities.append((destroy, entity))

@@ -77,12 +77,12 @@ from edt_tether.control.scheduled import use_planned_schedule
 from edt_tether.model.errors import ParameterError
 from edt_tether.nodes.common import (
     LOOP_PUB_QOS,
-    LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
     FieldCheck,
     ManagedNode,
     StepSequence,
+    loop_codec,
     run_node,
     stamp_matches,
 )
@@ -216,13 +216,14 @@ class ControllerNode(ManagedNode):
         self._x_error_abs_max_m = 0.0
         self.diagnostics.set(holding=False, actuator_following=True)
 
-        self._command_msg = ResistanceCommand()
+        self._command_codec = loop_codec(ResistanceCommand)
+        self._command_msg = self._command_codec.blank()
         self._command_pub = self.loop_writer = self.managed_publisher(
             ResistanceCommand, RESISTANCE_COMMAND_TOPIC, LOOP_PUB_QOS)
         # the first answer waits for the loop's next node (the actuator) only: observers never delay it
-        self.managed_subscription(TetherState, TETHER_STATE_TOPIC, self.only_active(self.join_gated(
+        self.loop_subscription(TetherState, TETHER_STATE_TOPIC, self.only_active(self.join_gated(
             self._on_state, lambda msg: self._valid_state(msg) is None, values["join_settle_s"],
-            self._command_pub, 1)), LOOP_SUB_QOS)
+            self._command_pub, 1)))
         self._action = self.managed(ActionServer(
             self, Maneuver, ACTION_NAME, execute_callback=self._execute, goal_callback=self._on_goal,
             cancel_callback=self._on_cancel), lambda server: server.destroy())
@@ -342,11 +343,11 @@ class ControllerNode(ManagedNode):
     def _command(self, time_s: float, msg: TetherState, res_u_ohm: float, mode: int, x_ref_m: float,
                  x_ref_dot_m_s: float) -> None:
         """Publish the command answering state ``msg``; remember it; the per-step diagnostics values."""
-        command = self._command_msg  # one object, refilled: publish copies it (plant_node._publish_state)
+        command = self._command_msg  # one record, refilled and encoded (plant_node._publish_state)
         command.res_u_ohm, command.mode, command.step = res_u_ohm, mode, msg.step
         command.x_ref_m, command.x_ref_dot_m_s = x_ref_m, x_ref_dot_m_s
         command.header = msg.header
-        self._command_pub.publish(command)
+        self._command_pub.publish(self._command_codec.encode(command))
         self._last_res_u_ohm = res_u_ohm
         self._last_x_ref_m = x_ref_m
         self._last_x_ref_dot_m_s = x_ref_dot_m_s

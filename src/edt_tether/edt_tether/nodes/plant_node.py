@@ -60,11 +60,11 @@ from edt_tether.nodes.common import (
     CLOCK_QOS,
     CLOCK_TOPIC,
     LOOP_PUB_QOS,
-    LOOP_SUB_QOS,
     RESISTANCE_COMMAND_TOPIC,
     TETHER_STATE_TOPIC,
     FieldCheck,
     ManagedNode,
+    loop_codec,
     run_node,
     set_stamp,
     stamp_matches,
@@ -164,7 +164,8 @@ class PlantNode(ManagedNode):
         self._probe = TetherModel(scenario.tether)
         self._max_tension_n = scenario.tether.max_tension_n
         self._read_status_limits(values)
-        self._state_msg = TetherState()
+        self._state_codec = loop_codec(TetherState)
+        self._state_msg = self._state_codec.blank()
         self._state_msg.header.frame_id = "orbital"
         self._res_i = self._integration.res_i_ohm
         self._period = scenario.control_period_s
@@ -189,14 +190,16 @@ class PlantNode(ManagedNode):
         self._state_pub = self.loop_writer = self.managed_publisher(TetherState, TETHER_STATE_TOPIC,
                                                                     LOOP_PUB_QOS)
         self._clock_pub = self.managed_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self._clock_codec = loop_codec(Clock)  # sent as bytes too: no Clock and Time built per message
+        self._clock_msg = self._clock_codec.blank()
         # the standard-message views of the state (RViz, Foxglove): never part of the loop
         self._position_pub = self.managed_publisher(PointStamped, SUBSATELLITE_POSITION_TOPIC, VIEWER_QOS)
         self._marker_pub = self.managed_publisher(Marker, TETHER_MARKER_TOPIC, VIEWER_QOS)
         self._viewer = ViewerThrottle(self._viewer_rate_hz(values))
         self._viewer_watched = False
         self._last_viewer_check = -math.inf
-        self._actuator_sub = self.managed_subscription(
-            ActuatorState, ACTUATOR_STATE_TOPIC, self.guard(self._on_actuator_state), LOOP_SUB_QOS)
+        self._actuator_sub = self.loop_subscription(
+            ActuatorState, ACTUATOR_STATE_TOPIC, self.guard(self._on_actuator_state))
         self.diagnostics.set(phase=self._phase, step=0, final_step=self._final_step, mode=values["mode"])
         self.get_logger().info(
             f"{values['mode']} plant configured: start ({start.x_m:.1f}, {start.y_m:.1f}) m, "
@@ -260,10 +263,11 @@ class PlantNode(ManagedNode):
                 and self.count_subscribers(RESISTANCE_COMMAND_TOPIC) >= 1)
 
     def _publish_state(self) -> None:
-        """TetherState of the current step. One message object is reused: ``publish`` copies it
-        into the DDS sample, and building a TetherState (every field set to its default by its
-        checked setters, a new Header and Time) cost more than its publish measured (18 us
-        against 2 us for the fields set here; benchmarks/bench_dds_lockstep.py)."""
+        """TetherState of the current step, sent as CDR bytes (:mod:`edt_tether.protocol.cdr`:
+        rosidl's conversion skipped). One record is reused and refilled: building a TetherState
+        (every field set to its default by its checked setters, a new Header and Time) cost more
+        than its publish (18 us against 2 us for the fields set here;
+        benchmarks/bench_dds_lockstep.py)."""
         time_s = self._step * self._period
         x, x_dot, y, y_dot = self._plant.state
         msg = self._state_msg
@@ -286,7 +290,7 @@ class PlantNode(ManagedNode):
             elif msg.status != TetherState.STATUS_OK:
                 msg.status, msg.status_message = TetherState.STATUS_OK, ""
         self._publish_clock(msg.header.stamp)
-        self._state_pub.publish(msg)
+        self._state_pub.publish(self._state_codec.encode(msg))
         edge = self._step in (0, self._final_step)
         if edge:  # the first and last state look afresh: a reader may have matched since the last look
             self._watch_viewers(fresh=True)
@@ -325,7 +329,9 @@ class PlantNode(ManagedNode):
         rate_hz = self.params.values["clock_max_rate_hz"]
         now = time.monotonic()
         if force or rate_hz == 0.0 or now - self._last_clock_wall >= 1.0 / rate_hz:
-            self._clock_pub.publish(Clock(clock=self._pending_clock))
+            clock = self._clock_msg.clock
+            clock.sec, clock.nanosec = self._pending_clock.sec, self._pending_clock.nanosec
+            self._clock_pub.publish(self._clock_codec.encode(self._clock_msg))
             self._last_clock_wall = now
             self._pending_clock = None
 

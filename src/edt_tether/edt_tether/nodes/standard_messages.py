@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import ColorRGBA, Header
@@ -51,7 +52,8 @@ LINE_COLOR = (1.0, 0.55, 0.0, 1.0)
 
 
 def _header(state: Any) -> Header:
-    return Header(stamp=state.header.stamp, frame_id=ORBITAL_FRAME)
+    stamp = state.header.stamp  # a rosidl Time or a protocol.cdr record of one
+    return Header(stamp=Time(sec=stamp.sec, nanosec=stamp.nanosec), frame_id=ORBITAL_FRAME)
 
 
 def subsatellite_position(state: Any) -> PointStamped:
