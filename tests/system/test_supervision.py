@@ -51,7 +51,10 @@ def test_controller_killed_at_10000_s_and_respawned_completes_fig8(ros, monkeypa
     # a loaded one (seen: the gap began at step 1200 with the other test worker busy)
     assert 1000 <= missing[0] <= 1500
     assert missing == list(range(missing[0], missing[-1] + 1)), "the gap is not one stretch"
-    assert summary["missing_steps"] == len(missing)
+    # the launcher's observer and its recorder are two readers: the command the controller wrote
+    # just before its SIGKILL can reach one and not the other (a dead writer resends nothing;
+    # seen 2026-12-20: the observer lacked step 1013, which the recording has)
+    assert summary["missing_steps"] - len(missing) in (0, 1), (summary["missing_steps"], missing)
     # each missing step cost the plant one lockstep timeout, except perhaps the first: a command
     # the controller wrote just before its SIGKILL can reach the actuator (which answers it) and
     # not the launcher's reader (seen once in ~20 runs: 3 timeouts for 4 missing steps)
