@@ -239,22 +239,33 @@ def test_the_package_alone_installs_its_launch_files_scenarios_and_layouts(tmp_p
     assert (share / "package.xml").read_bytes() == (REPO / "src" / "edt_tether" / "package.xml").read_bytes()
 
 
+#: The unit tests ``colcon test`` runs here (``-k``): it collects all of setup.cfg's testpaths (an
+#: import error anywhere in tests/unit fails it) and runs these, since this suite runs every unit
+#: test itself already; running all of them again took 30-39 s of a test worker (2026-12-20).
+COLCON_TEST_SELECTION = "test_cdr or test_transitions"
+
+
 def test_colcon_test_runs_and_reports_the_unit_tests(tmp_path: Path) -> None:
-    """``colcon test`` of edt_tether runs tests/unit (setup.cfg) and ``colcon test-result`` counts them."""
+    """``colcon test`` of edt_tether collects tests/unit (setup.cfg), runs the selected ones and
+    ``colcon test-result`` counts them."""
     env = underlay_env(dict(os.environ))
     env["ROS_LOG_DIR"] = str(tmp_path / "ros_log")
     bases = ["--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")]
     colcon(["--log-base", str(tmp_path / "log"), "build", "--base-paths", str(REPO / "src"), *bases],
            tmp_path, env)
     colcon(["--log-base", str(tmp_path / "log"), "test", "--base-paths", str(REPO / "src"), *bases,
-            "--test-result-base", str(tmp_path / "results")], tmp_path, env)
+            "--test-result-base", str(tmp_path / "results"),
+            "--pytest-args", " -k", COLCON_TEST_SELECTION], tmp_path, env)  # colcon: a leading space
     report = colcon(["--log-base", str(tmp_path / "log"), "test-result", "--test-result-base",
                      str(tmp_path / "results"), "--all"], tmp_path, env).stdout
     collected = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p",
-                                "no:cacheprovider", str(REPO / "tests" / "unit")], capture_output=True,
-                               text=True, timeout=300, env={**os.environ, "AMENT_PREFIX_PATH": str(VENV)})
-    expected = int(re.search(r"^(\d+) tests? collected", collected.stdout, re.MULTILINE).group(1))
-    assert expected > 500, collected.stdout[-500:]
+                                "no:cacheprovider", "-k", COLCON_TEST_SELECTION, str(REPO / "tests/unit")],
+                               capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "AMENT_PREFIX_PATH": str(VENV)})
+    counts = re.search(r"^(\d+)/(\d+) tests? collected \((\d+) deselected\)", collected.stdout, re.MULTILINE)
+    assert counts is not None, collected.stdout[-500:]
+    expected, everything = int(counts.group(1)), int(counts.group(2))
+    assert everything > 500 and 10 <= expected < 100, collected.stdout[-500:]
     summary = re.search(r"^Summary: (\d+) tests, (\d+) errors, (\d+) failures, (\d+) skipped$", report,
                         re.MULTILINE)
     assert summary is not None, report
