@@ -88,6 +88,11 @@ stored without comparing each first. Measured in one process with the old code a
 100-step blocks (both versions' nodes side by side, callbacks called directly, publish without
 readers; the only A/B that held still on this machine): callbacks + ticks per step, median of
 the blocks, 241 -> 220, 290 -> 243 and 321 -> 288 us in three invocations (-10 to -16 %).
+Done since (2026-12-20): the loop topics and /clock as CDR bytes (raw subscriptions, bytes
+published, ``edt_tether.protocol.cdr``): CPU per step -15 % in a same-invocation A/B against
+the code before (docs/ros.md, "What each lockstep step publishes"). The relay stays on rosidl
+messages: it is the issue's baseline, "a raw rclpy relay of the same three hops"; with bytes
+on each hop it ran 1.36-1.56x faster (a throwaway variant, five pairs in one invocation).
 Not done, with the measurement behind it:
 - numba for the plant's RK4 and the law (``batch.compiled_kernels``, bit-identical to the
   interpreted kernels): the compiled ``rk4_advance`` call takes 8 us against 32 us (the
@@ -96,11 +101,6 @@ Not done, with the measurement behind it:
   at start-up, which would put ``edt launch`` startup_s (1.4 s, target 2 s) over its target,
   and in a background thread it would take the GIL from the loop's first second instead. Pays
   only beyond ~50,000 steps.
-- raw (serialized) loop subscriptions and publishes with a struct codec of the three types:
-  ``publish(bytes)`` 3.1 us against 10.6 for the message (no reader), a struct decode ~0.3 us
-  against ~23 for rclpy's conversion: ~80 us a step over the three nodes, the largest item
-  left. Not done: it replaces rosidl's conversion with a hand-written CDR codec in the three
-  node files.
 - callgrind instruction counts: valgrind 3.19 ends a Python process that imported rclpy without
   writing its profile here; the in-process alternation above stands in for them.
 
