@@ -48,7 +48,9 @@ def test_controller_killed_at_10000_s_and_respawned_completes_fig8(ros, monkeypa
     assert missing, "no step without a command: the kill left no gap"
     # the kill goes out when the launcher's observer has taken the state of step 1000; the loop
     # runs ahead of the observer by its backlog, a few steps on a quiet machine and ~200 under
-    # a loaded one (seen: the gap began at step 1200 with the other test worker busy)
+    # a loaded one (seen: the gap began at step 1200 with the other test worker busy; at 1721
+    # once the nodes sent CDR bytes and the observer still converted every sample, 1002-1010
+    # beside test_lockstep.py since the observer decodes the bytes too)
     assert 1000 <= missing[0] <= 1500
     assert missing == list(range(missing[0], missing[-1] + 1)), "the gap is not one stretch"
     # the launcher's observer and its recorder are two readers: the command the controller wrote

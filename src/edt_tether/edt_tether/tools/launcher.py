@@ -465,6 +465,9 @@ def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchP
         notes.append(f"{missing} step(s) missing from the observer's samples: step {first} has no "
                      f"{' / '.join(lacking)} (received {len(observer.states)} states, "
                      f"{len(observer.commands)} commands, {len(observer.applied)} actuator states)")
+    if observer.undecodable:
+        notes.append(f"{observer.undecodable} loop-topic sample(s) did not decode as their type (CDR) "
+                     "and are not in the results")
     summary = result.summary() if result.time_s else _empty_summary(result)
     # The controller sends max(law, 0); the law's own minimum comes from its diagnostics, so
     # that the key means what it means for simulate().

@@ -94,7 +94,8 @@ class _Observer:
         from edt_interfaces.msg import ActuatorState, ResistanceCommand, TetherState
         from rclpy.node import Node
 
-        from edt_tether.nodes.common import DIAGNOSTICS_QOS, OBSERVER_QOS
+        from edt_tether.nodes.common import DIAGNOSTICS_QOS, OBSERVER_QOS, loop_codec
+        from edt_tether.protocol.cdr import MalformedMessage
 
         # In the run's namespace: the loop topics resolve there, /diagnostics stays global and
         # only this run's nodes' statuses (``tether_b/plant_node``) are taken. No parameter
@@ -117,14 +118,29 @@ class _Observer:
         self.last_receipt_wall = 0.0
         #: Messages received per loop topic (relative name), duplicates included.
         self.received: Counter[str] = Counter()
+        #: Loop-topic samples that did not decode (not counted as received; the nodes refuse them too).
+        self.undecodable = 0
         self._error_level = DiagnosticStatus.ERROR
+
+        def subscribe(msg_type: type, topic: str, callback: Any) -> Any:
+            # raw, as the nodes (protocol.cdr): the observer takes every sample of three topics,
+            # and rosidl's conversion of each made it lag hundreds of steps behind a fast loop
+            codec = loop_codec(msg_type)
+
+            def take(data: bytes) -> None:
+                try:
+                    record = codec.decode(data)
+                except MalformedMessage:
+                    self.undecodable += 1
+                    return
+                callback(record)
+
+            return self.node.create_subscription(msg_type, topic, take, OBSERVER_QOS, raw=True)
+
         self.subscriptions = [
-            self.node.create_subscription(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state,
-                                          OBSERVER_QOS),
-            self.node.create_subscription(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self._on_command,
-                                          OBSERVER_QOS),
-            self.node.create_subscription(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator,
-                                          OBSERVER_QOS),
+            subscribe(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state),
+            subscribe(ResistanceCommand, RESISTANCE_COMMAND_TOPIC, self._on_command),
+            subscribe(ActuatorState, ACTUATOR_STATE_TOPIC, self._on_actuator),
         ]
         #: Loop topic (relative name) -> the absolute name the observer reads it on.
         self.topic_names = dict(zip(WRITER_REPORTS, (sub.topic_name for sub in self.subscriptions),
