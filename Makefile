@@ -76,10 +76,14 @@ lint: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 
 # pytest's exit code 5 (no test collected) fails the target like any other non-zero code.
-# Every test on two pytest-xdist workers, one test file per worker at a time (TEST_WORKERS=0:
-# one process), the ROS system tests too: each leases a ROS domain of its own, and the
-# launcher's observer waits for every sample the nodes report written, so two of them side by
-# side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
+# Every test on three pytest-xdist workers, one test file per worker at a time (TEST_WORKERS=0:
+# one process), the ROS system tests too. Three on two cores because two left the machine 16-17 %
+# idle (the tests' waits: discovery, join gates, lifecycle round trips); measured 2026-12-20 in
+# the working tree, the xdist part: 2 workers 273 s (17 % idle) and 250 s (17 %), 3 workers
+# 247, 221 and 233 s (5-6 % idle), all passing; 4 workers 237 s, and the supervision test's
+# scheduled kill then came too late to leave a gap (the launcher starved). Each system test
+# leases a ROS domain of its own, and the launcher's observer waits for every sample the nodes
+# report written, so tests side by side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
 # `serial`: wall-clock deadlines every 10 ms) run first, one at a time, while numba compiles
 # the batch kernel's entry point run_table beside them (43-54 s alone on a fresh clone, 63-66 s
 # beside them, under 1 s from the cache). The second entry point, polish_rest_point (the
@@ -97,7 +101,7 @@ lint: venv
 # the compile, both at nice 19: a fresh clone's ./.ci/run took 5 min 32 s (the compile 76 s beside
 # the build instead of ~60 s; before, 5 min 8 s and 5 min 43 s), and with the compile at nice 10 a
 # realtime maneuver missed its target (both cores busy: the realtime runs need one free).
-TEST_WORKERS ?= 2
+TEST_WORKERS ?= 3
 test: venv
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	mkdir -p log
