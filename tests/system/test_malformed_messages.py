@@ -52,7 +52,9 @@ def _diagnostic(diagnostics: dict[str, dict[str, str]], node: str, key: str) -> 
         return None
 
 
-def test_actuator_refuses_nan_inf_and_negative_commands(ros) -> None:
+def _actuator_alone(ros) -> tuple[list, dict, object]:
+    """The actuator started alone, with the test's ActuatorState record, /diagnostics and a
+    command publisher it has matched; step 1 (20 ohm) already applied."""
     ros.processes.start_node("actuator_node")
     probe = ros.probe()
     states = probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
@@ -60,9 +62,13 @@ def test_actuator_refuses_nan_inf_and_negative_commands(ros) -> None:
     commands = probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
     wait_until(lambda: commands.get_subscription_count() >= 1, START_TIMEOUT_S, "the actuator's subscription",
                ros.processes)
-
     commands.publish(_command(1, 20.0))
     wait_until(lambda: len(states) >= 1, 10.0, "the ActuatorState of step 1")
+    return states, diagnostics, commands
+
+
+def test_actuator_refuses_nan_inf_and_negative_commands(ros) -> None:
+    states, diagnostics, commands = _actuator_alone(ros)
     for step, bad_ohm in ((2, math.nan), (3, math.inf), (4, -5.0)):
         commands.publish(_command(step, bad_ohm))
     commands.publish(_command(5, 30.0))
@@ -86,15 +92,7 @@ def test_actuator_counts_and_drops_bytes_that_are_not_a_command(ros) -> None:
     """The loop subscriptions take CDR bytes (protocol.cdr): bytes of another encapsulation, cut
     short or with a string that is not UTF-8 are counted ``undecodable_messages`` and dropped;
     the commands around them are applied as usual."""
-    ros.processes.start_node("actuator_node")
-    probe = ros.probe()
-    states = probe.record(ACTUATOR_STATE_TOPIC, ActuatorState)
-    diagnostics = probe.watch_diagnostics()
-    commands = probe.publisher(RESISTANCE_COMMAND_TOPIC, ResistanceCommand)
-    wait_until(lambda: commands.get_subscription_count() >= 1, START_TIMEOUT_S, "the actuator's subscription",
-               ros.processes)
-    commands.publish(_command(1, 20.0))
-    wait_until(lambda: len(states) >= 1, 10.0, "the ActuatorState of step 1")
+    states, diagnostics, commands = _actuator_alone(ros)
     valid = serialize_message(_command(2, 25.0, frame_id="\u00e9"))
     not_utf8 = bytearray(valid)
     not_utf8[16] = 0xFF  # the first byte of the frame_id (after encapsulation, stamp and length)
