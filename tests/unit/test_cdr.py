@@ -135,3 +135,11 @@ def test_records_compare_by_value_and_blank_is_the_message_default() -> None:
     assert blank != codec.blank()
     assert "step=4" in repr(blank) and repr(blank).startswith("ActuatorState(header=Header(stamp=Time(sec=0")
     assert math.isnan(Codec(TetherState).decode(Codec(TetherState).encode(TetherState(x_m=math.nan))).x_m)
+
+
+def test_nested_messages_of_one_type_are_records_of_one_class() -> None:
+    state = Codec(TetherState).decode(serialize_message(TetherState()))
+    command = Codec(ResistanceCommand).blank()
+    assert type(state.header) is type(command.header) and state.header == command.header
+    command.header = state.header  # what the controller does: the state's stamp on its command
+    assert Codec(ResistanceCommand).decode(Codec(ResistanceCommand).encode(command)).header == state.header

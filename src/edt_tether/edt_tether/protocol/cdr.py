@@ -28,6 +28,7 @@ UTF-8) raises :class:`MalformedMessage` with the reason; the nodes count and dro
 
 from __future__ import annotations
 
+import functools
 import operator
 import struct
 from collections.abc import Callable
@@ -92,7 +93,7 @@ class _Tree:
             if type_name in _PRIMITIVES or type_name == _STRING:
                 self.fields.append((field, type_name))
             elif "/" in type_name and "[" not in type_name and "<" not in type_name:
-                self.fields.append((field, _Tree(type(getattr(instance, field)))))
+                self.fields.append((field, _tree(type(getattr(instance, field)))))
             else:
                 raise ValueError(f"{self.name}.{field}: type {type_name} is not supported by the CDR codec "
                                  "(primitives, unbounded strings and nested messages only)")
@@ -126,11 +127,18 @@ class _Tree:
         return f"R{id(self.record)}({', '.join(parts)})"
 
 
+@functools.cache
+def _tree(msg_type: type) -> _Tree:
+    """One layout (and record class) per message type, so that nested messages of one type are
+    records of one class in every codec (a TetherState's header and a ResistanceCommand's)."""
+    return _Tree(msg_type)
+
+
 class Codec:
     """Decode and encode one message type's CDR bytes (see the module docstring)."""
 
     def __init__(self, msg_type: type) -> None:
-        tree = _Tree(msg_type)
+        tree = _tree(msg_type)
         self.msg_type = msg_type
         self._tree = tree
         self.record = tree.record
