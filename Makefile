@@ -83,8 +83,10 @@ lint: venv
 # 247, 221 and 233 s (5-6 % idle), all passing; 4 workers 237 s, and the supervision test's
 # scheduled kill then came too late to leave a gap (the launcher starved). Each system test
 # leases a ROS domain of its own, and the launcher's observer waits for every sample the nodes
-# report written, so tests side by side neither share a graph nor lose steps (issue 12). The realtime control runs (marker
-# `serial`: wall-clock deadlines every 10 ms) run first, one at a time, while numba compiles
+# report written, so tests side by side neither share a graph nor lose steps (issue 12). The
+# runs of marker `serial` (three realtime control runs: wall-clock deadlines every 10 ms; the
+# supervision test whose scheduled kill the launcher must see on time) run first, one at a
+# time, while numba compiles
 # the batch kernel's entry point run_table beside them (43-54 s alone on a fresh clone, 63-66 s
 # beside them, under 1 s from the cache). The second entry point, polish_rest_point (the
 # equilibria of each prepared case, 17 s), is compiled by the first xdist test that needs it,

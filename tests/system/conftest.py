@@ -64,8 +64,9 @@ def ros(request: pytest.FixtureRequest, tmp_path: Path, _session_tag: str) -> It
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
-        "markers", "serial: a realtime control run whose deadlines need the cores to itself (make test "
-        "runs these after the rest, one at a time)")
+        "markers", "serial: a run whose wall-clock timing needs a free core (realtime deadlines every "
+        "10 ms, or a scheduled kill the launcher must see on time); make test runs these first, one "
+        "at a time")
 
 
 @pytest.hookimpl(wrapper=True, tryfirst=True)

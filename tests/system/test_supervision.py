@@ -23,6 +23,10 @@ def _launch(ros, monkeypatch: pytest.MonkeyPatch, scenario: Scenario, plan: Laun
                       plan=plan, **kwargs)
 
 
+# serial: the kill goes out when the launcher's observer sees t = 10,000 s, and the lockstep loop
+# does not wait for the observer. With three xdist workers the launcher once starved so long
+# that the kill came after the last step (no gap; a fresh clone's ./.ci/run, 2026-12-20).
+@pytest.mark.serial
 def test_controller_killed_at_10000_s_and_respawned_completes_fig8(ros, monkeypatch) -> None:
     plan = LaunchPlan(on_node_exit="respawn", kills=(KillFault("controller_node", KILL_AT_S),),
                       parameters={"plant_node": {"lockstep_timeout_s": LOCKSTEP_TIMEOUT_S}})
