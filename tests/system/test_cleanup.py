@@ -8,11 +8,11 @@ environment tag and killed too.
 from __future__ import annotations
 
 import sys
-import time
 
 from system_harness import tagged_pids, wait_until
 
-STUBBORN = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); time.sleep(600)"
+STUBBORN = ("import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+            "print('ignoring SIGINT', flush=True); time.sleep(600)")
 #: Dies on SIGINT whatever it inherited: a background job of a non-interactive shell starts
 #: with SIGINT ignored, and Python keeps an ignored SIGINT ignored (seen: pytest started that
 #: way, the child outlived SIGINT and was killed, -9).
@@ -25,7 +25,10 @@ def test_stop_all_ends_stubborn_and_escaped_processes(ros) -> None:
     stubborn = ros.processes.start("stubborn", [sys.executable, "-c", STUBBORN])
     escaping = ros.processes.start("escaping", [sys.executable, "-c", ESCAPING])
     wait_until(lambda: len(tagged_pids(ros.tag)) == 3, 10.0, "three tagged processes")
-    time.sleep(0.2)  # the stubborn child has installed its SIGINT handler
+    # not a fixed sleep: once a SIGINT reached the stubborn child still importing site (0.2 s
+    # after it was counted; the ROS wheels' bootstrapper re-executes Python), exit 1, not -9
+    wait_until(lambda: "ignoring SIGINT" in stubborn.stdout_path.read_text(encoding="utf-8"), 10.0,
+               "the stubborn child's SIGINT handler")
 
     left = ros.processes.stop_all()
 
