@@ -135,6 +135,7 @@ class ActuatorNode(ManagedNode):
         self._updated_step: int | None = None
         self._hold_ohm = self._pot.applied_ohm
         self._last_watchdog_warn = -math.inf
+        self._next_watch_wall = -math.inf
         self._rejected = 0
         self._fault = ActuatorState.FAULT_NONE
         self.diagnostics.period_s = values["diagnostics_period_s"]
@@ -241,9 +242,18 @@ class ActuatorNode(ManagedNode):
                              rate_limited_steps=self._pot.rate_limited_count,
                              rejected_command_count=self._rejected)
 
+    #: Wall time between two looks at the sim clock by the watchdog (s). Sim time moves only when
+    #: a /clock arrives (at most ``clock_max_rate_hz``, 100 Hz), so a look after every message
+    #: (``Clock.now``: 3-6 % of the actuator's busy time in lockstep, py-spy) mostly saw the same
+    #: time; the watchdog's decisions are taken on the same sim times, at most this much later.
+    WATCH_PERIOD_S = 0.002
+
     def tick(self) -> None:
         if self.active and self._watchdog.armed:
-            self._watch(self.get_clock().now().nanoseconds * 1e-9)
+            now = time.monotonic()
+            if now >= self._next_watch_wall:
+                self._next_watch_wall = now + self.WATCH_PERIOD_S
+                self._watch(self.get_clock().now().nanoseconds * 1e-9)
         super().tick()
 
     def _watch(self, now_s: float) -> None:

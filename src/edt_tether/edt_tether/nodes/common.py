@@ -118,6 +118,9 @@ def loop_codec(msg_type: type) -> Codec:
     return Codec(msg_type)
 
 
+#: How often a node's main loop asks rclpy whether its context is still up (s, wall).
+OK_CHECK_PERIOD_S = 0.05
+
 #: Environment variable choosing the executor (:func:`make_executor`): ``events`` or ``single``.
 EXECUTOR_VARIABLE = "EDT_EXECUTOR"
 def to_stamp(time_s: float) -> Time:
@@ -510,9 +513,18 @@ def run_node(factory: Callable[[], EdtNode], node_name: str, argv: list[str] | N
                 node.start_by_itself()
             executor = make_executor()
             executor.add_node(node)
-            while rclpy.ok() and not stop:
+            # rclpy.ok() (a lock and a C call, 2-3 % of a lockstep node's busy time, py-spy) is
+            # asked every 0.05 s wall, not after every message: a shut-down context ends the loop
+            # that much later at most (spin_once raises ExternalShutdownException before that)
+            next_ok_check = 0.0
+            while not stop:
                 executor.spin_once(timeout_sec=node.spin_timeout_s())
                 node.tick()
+                now = time.monotonic()
+                if now >= next_ok_check:
+                    if not rclpy.ok():
+                        break
+                    next_ok_check = now + OK_CHECK_PERIOD_S
         except ConfigError as error:
             print(error, file=sys.stderr)
             return EXIT_CONFIG
