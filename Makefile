@@ -79,29 +79,27 @@ lint: venv
 # Every test on three pytest-xdist workers, one test file per worker at a time (TEST_WORKERS=0:
 # one process), the ROS system tests too. Three on two cores because two left the machine 16-17 %
 # idle (the tests' waits: discovery, join gates, lifecycle round trips); measured 2026-12-20 in
-# the working tree, the xdist part: 2 workers 273 s (17 % idle) and 250 s (17 %), 3 workers
-# 247, 221 and 233 s (5-6 % idle), all passing; 4 workers 237 s, and the supervision test's
-# scheduled kill then came too late to leave a gap (the launcher starved). Each system test
-# leases a ROS domain of its own, and the launcher's observer waits for every sample the nodes
-# report written, so tests side by side neither share a graph nor lose steps (issue 12). The
-# runs of marker `serial` (three realtime control runs: wall-clock deadlines every 10 ms; the
-# supervision test whose scheduled kill the launcher must see on time) run first, one at a
-# time, while numba compiles
-# the batch kernel's entry point run_table beside them (43-54 s alone on a fresh clone, 63-66 s
-# beside them, under 1 s from the cache). The second entry point, polish_rest_point (the
+# the working tree, the xdist part: 2 workers 273 s (17 % idle) and 250 s (17 %), 3 workers 247,
+# 221 and 233 s (5-6 % idle), all passing; 4 workers 237 s, and the supervision test's scheduled
+# kill then came too late to leave a gap (the launcher starved). Each system test leases a ROS
+# domain of its own, and the launcher's observer waits for every sample the nodes report written,
+# so tests side by side neither share a graph nor lose steps (issue 12). The runs of marker
+# `serial` (three realtime control runs: wall-clock deadlines every 10 ms; the supervision test
+# whose scheduled kill the launcher must see on time) run first, one at a time, while numba
+# compiles the batch kernel's entry point run_table beside them (43-54 s alone on a fresh clone,
+# 63-66 s beside them, under 1 s from the cache). The second entry point, polish_rest_point (the
 # equilibria of each prepared case, 17 s), is compiled by the first xdist test that needs it,
 # under the same file lock (edt_tether.batch._compile_lock): the others wait instead of each
-# compiling it, as two Dask workers of test_campaign and a worker did at once before
-# 2026-12-20. Compiling it here too made this phase 78 s on a fresh clone, for no gain
-# measured beside the host's noise (./.ci/run 5 min 38 s). They leave a core mostly idle:
-# a fresh clone saves ~20 s, and
-# the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
+# compiling it, as two Dask workers of test_campaign and a worker did at once before 2026-12-20.
+# Compiling it here too made this phase 78 s on a fresh clone, for no gain measured beside the
+# host's noise (./.ci/run 5 min 38 s). They leave a core mostly idle: a fresh clone saves ~20 s,
+# and the realtime runs passed beside the compile (44.8 and 46.4 s against 42-44 s alone). Beside
 # the xdist workers the compile gained nothing (312 s against 54 s + 260 s one after the other),
-# nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against
-# 5 min 8 s for this order). Measured and not adopted (2026-12-20): test_install_tree's clean
-# colcon build (44 s of an xdist worker on a fresh clone) made ahead beside the realtime runs, with
-# the compile, both at nice 19: a fresh clone's ./.ci/run took 5 min 32 s (the compile 76 s beside
-# the build instead of ~60 s; before, 5 min 8 s and 5 min 43 s), and with the compile at nice 10 a
+# nor did starting them while the compile's last ~12 s ran (fresh clones: 5 min 14 s against 5 min
+# 8 s for this order). Measured and not adopted (2026-12-20): test_install_tree's clean colcon
+# build (44 s of an xdist worker on a fresh clone) made ahead beside the realtime runs, with the
+# compile, both at nice 19: a fresh clone's ./.ci/run took 5 min 32 s (the compile 76 s beside the
+# build instead of ~60 s; before, 5 min 8 s and 5 min 43 s), and with the compile at nice 10 a
 # realtime maneuver missed its target (both cores busy: the realtime runs need one free).
 TEST_WORKERS ?= 3
 test: venv

@@ -80,7 +80,7 @@ from edt_tether.contract import (  # noqa: F401 - the nodes' and tools' names, r
     status_name,
 )
 from edt_tether.nodes.params import ConfigError, wildcard_defaults_text
-from edt_tether.protocol.cdr import Codec, MalformedMessage
+from edt_tether.protocol.cdr import Codec, decoding
 from edt_tether.protocol.checks import (  # noqa: F401 - re-exported for the nodes
     STAMP_TOLERANCE_NS,
     FieldCheck,
@@ -337,17 +337,8 @@ class ManagedNode(LifecycleNodeMixin, EdtNode):
         each sample into a Python message is skipped (decision and measurement:
         docs/ros.md, "What each lockstep step publishes"). Bytes that do not decode are counted
         ``undecodable_messages``, said why and dropped."""
-        codec = loop_codec(msg_type)
-
-        def decoded(data: bytes) -> None:
-            try:
-                record = codec.decode(data)
-            except MalformedMessage as error:
-                self.reject("undecodable_messages", str(error))
-                return
-            callback(record)
-
-        decoded.__name__ = callback.__name__
+        decoded = decoding(loop_codec(msg_type), callback,
+                           lambda error: self.reject("undecodable_messages", str(error)))
         return self.managed_subscription(msg_type, topic, decoded, LOOP_SUB_QOS, raw=True)
 
     def managed(self, entity: Any, destroy: Callable[[Any], Any]) -> Any:

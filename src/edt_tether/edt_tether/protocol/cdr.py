@@ -40,9 +40,8 @@ _HEADER_SIZE = len(ENCAPSULATION)
 #: rosidl type name -> (struct code, size in bytes = CDR alignment), zero value.
 _PRIMITIVES: dict[str, tuple[str, int, Any]] = {
     "boolean": ("?", 1, False), "uint8": ("B", 1, 0), "int8": ("b", 1, 0), "uint16": ("H", 2, 0),
-    "int16": ("h", 2, 0), "uint32": ("I", 4, 0),
-    "int32": ("i", 4, 0), "uint64": ("Q", 8, 0), "int64": ("q", 8, 0), "float": ("f", 4, 0.0),
-    "double": ("d", 8, 0.0),
+    "int16": ("h", 2, 0), "uint32": ("I", 4, 0), "int32": ("i", 4, 0), "uint64": ("Q", 8, 0),
+    "int64": ("q", 8, 0), "float": ("f", 4, 0.0), "double": ("d", 8, 0.0),
 }
 _STRING = "string"
 _LENGTH = struct.Struct("<I")
@@ -234,3 +233,20 @@ class Codec:
         except UnicodeDecodeError as error:
             raise MalformedMessage(f"{name}: a string is not UTF-8 ({error.reason})") from None
         return self._build(values)
+
+
+def decoding(codec: Codec, callback: Callable[[Record], None],
+             refused: Callable[[MalformedMessage], None]) -> Callable[[bytes], None]:
+    """A raw subscription's callback: ``callback`` gets the record of each sample's bytes,
+    ``refused`` the error of bytes that do not decode (the sample is then dropped)."""
+
+    def take(data: bytes) -> None:
+        try:
+            record = codec.decode(data)
+        except MalformedMessage as error:
+            refused(error)
+            return
+        callback(record)
+
+    take.__name__ = getattr(callback, "__name__", take.__name__)
+    return take

@@ -95,7 +95,7 @@ class _Observer:
         from rclpy.node import Node
 
         from edt_tether.nodes.common import DIAGNOSTICS_QOS, OBSERVER_QOS, loop_codec
-        from edt_tether.protocol.cdr import MalformedMessage
+        from edt_tether.protocol.cdr import decoding
 
         # In the run's namespace: the loop topics resolve there, /diagnostics stays global and
         # only this run's nodes' statuses (``tether_b/plant_node``) are taken. No parameter
@@ -125,17 +125,9 @@ class _Observer:
         def subscribe(msg_type: type, topic: str, callback: Any) -> Any:
             # raw, as the nodes (protocol.cdr): the observer takes every sample of three topics,
             # and rosidl's conversion of each made it lag hundreds of steps behind a fast loop
-            codec = loop_codec(msg_type)
-
-            def take(data: bytes) -> None:
-                try:
-                    record = codec.decode(data)
-                except MalformedMessage:
-                    self.undecodable += 1
-                    return
-                callback(record)
-
-            return self.node.create_subscription(msg_type, topic, take, OBSERVER_QOS, raw=True)
+            return self.node.create_subscription(
+                msg_type, topic, decoding(loop_codec(msg_type), callback, self._undecodable), OBSERVER_QOS,
+                raw=True)
 
         self.subscriptions = [
             subscribe(TetherState, state_topic or TETHER_STATE_TOPIC, self._on_state),
@@ -147,6 +139,9 @@ class _Observer:
                                     strict=True))
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
                                       DIAGNOSTICS_QOS)
+
+    def _undecodable(self, _error: Exception) -> None:
+        self.undecodable += 1
 
     def _on_state(self, msg: Any) -> None:
         self.last_receipt_wall = time.perf_counter()
