@@ -94,17 +94,23 @@ the code before (docs/ros.md, "What each lockstep step publishes"). The relay st
 messages: it is the issue's baseline, "a raw rclpy relay of the same three hops"; with bytes
 on each hop it ran 1.36-1.56x faster (a throwaway variant, five pairs in one invocation).
 Not done, with the measurement behind it:
-- numba for the plant's RK4 and the law (``batch.compiled_kernels``, bit-identical to the
-  interpreted kernels): the compiled ``rk4_advance`` call takes 8 us against 32 us (the
-  NamedTuple and tuple boxing dominate), i.e. 0.14 s of plant CPU over Fig. 8's 6,000 steps;
-  importing numba alone takes 0.9-1.3 s of CPU in the plant (plus loading the cached kernels)
-  at start-up, which would put ``edt launch`` startup_s (1.4 s, target 2 s) over its target,
-  and in a background thread it would take the GIL from the loop's first second instead. Pays
-  only beyond ~50,000 steps.
+- numba for the plant's RK4 and the law (``batch.compiled_kernels``, the same source; the
+  compiled ``rk4_advance`` gave the interpreted result bit for bit over Fig. 8's 6,000 periods,
+  3.9 us a call through the dispatcher against 32 us interpreted): in the plant node (a
+  throwaway hook, 2026-12-20) the plant's CPU per step fell by ~40 us and the rate did not rise
+  (median 83.4 % of the relay against 85.7 % for the shipped nodes, six triples, one
+  invocation); numba's import (0.3-1.3 s) would also land in every node's start-up.
+
+Diagnostic ``--replay`` (docs/ros.md, "Where the rest of the gap is"): per repeat, the nodes
+alone twice more with the offline run's numerics replayed (``replay_hook/sitecustomize.py`` on
+the nodes' PYTHONPATH): the controller's phases 1-2, then those and the plant's RK4 period.
+The node layer without its numerics: 2026-12-20, law replayed median 97.9 % of the relay, law
+and RK4 108.5 %, the shipped nodes 91.9 % in the same invocation.
 - callgrind instruction counts: valgrind 3.19 ends a Python process that imported rclpy without
   writing its profile here; the in-process alternation above stands in for them.
 
 Run: .venv/bin/python benchmarks/bench_dds_lockstep.py [--repeats N] [--relay-steps N] [--domain-id N]
+[--replay]
 """
 
 from __future__ import annotations
@@ -129,6 +135,11 @@ WARMUP_STEPS = 200
 STOP_TIMEOUT_S = 10.0
 #: Longest wall time of one lockstep run, start-up included (s).
 LOCKSTEP_TIMEOUT_S = 300.0
+#: ``--replay``: the directory put first on the nodes' PYTHONPATH and the variable its hook reads.
+REPLAY_HOOK_DIR = Path(__file__).resolve().parent / "replay_hook"
+REPLAY_VARIABLE = "EDT_BENCH_REPLAY"
+#: ``--replay`` runs: label -> what the nodes replay (the hook's modes).
+REPLAY_KINDS = {"alone, law replayed": "control", "alone, law + RK4 replayed": "all"}
 #: A lockstep run must end this close to the offline run's final position (m), as in the system test.
 POSITION_TOLERANCE_M = 1.0e-6
 
@@ -341,7 +352,7 @@ def _final_gap_m(final_state: tuple[float, ...], offline: tuple[float, ...]) -> 
     return max(abs(final_state[0] - offline[0]), abs(final_state[2] - offline[2]))
 
 
-def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]
+def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...], replay: str | None = None
                        ) -> tuple[float, float, dict[str, tuple[float, float]]]:
     """Control steps per second of the three nodes alone (autostart, no observer) on Fig. 8:
     ``(closed loop, from state 0, CPU per step)``.
@@ -357,7 +368,8 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]
     (within POSITION_TOLERANCE_M). CPU per step: node name -> (main thread, other threads) in
     us, from /proc between the plant's first and last heartbeat while it was stepping (~1 Hz),
     so start-up and the end are not in it: a measure of the nodes' own work that moves less
-    with the machine's load than the rate does.
+    with the machine's load than the rate does. ``replay`` (``control`` or ``all``): the nodes
+    replay the offline run's numerics instead of computing them (``replay_hook/sitecustomize.py``).
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -402,8 +414,12 @@ def run_lockstep_alone(log_dir: str, domain_id: int, offline: tuple[float, ...]
         executor = make_executor(context)
         executor.add_node(node)
         parameters = node_parameters(scenario, "lockstep")
-        processes = start_nodes(write_params_files(parameters, log_dir), ros_environment(domain_id, log_dir),
-                                log_dir)
+        params_files = write_params_files(parameters, log_dir)  # creates log_dir
+        env = ros_environment(domain_id, log_dir)
+        if replay is not None:
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, (str(REPLAY_HOOK_DIR), env.get("PYTHONPATH"))))
+            env[REPLAY_VARIABLE] = replay
+        processes = start_nodes(params_files, env, log_dir)
         deadline = time.monotonic() + LOCKSTEP_TIMEOUT_S
         while (plant.get("phase") != "finished" and not errors and time.monotonic() < deadline
                and all(process.returncode is None for process in processes)):
@@ -469,6 +485,9 @@ def main() -> int:
     parser.add_argument("--domain-id", type=int, default=DOMAIN_ID,
                         help=f"ROS_DOMAIN_ID of the relay runs; the lockstep runs use the next two "
                         f"(default {DOMAIN_ID})")
+    parser.add_argument("--replay", action="store_true",
+                        help="also run the nodes alone with the law, then the law and the plant's RK4, "
+                        "replayed from the offline run (diagnostic: the node layer without its numerics)")
     parser.add_argument("--relay-role", choices=ALL_ROLES, help=argparse.SUPPRESS)
     parser.add_argument("--relay-extras", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -480,6 +499,7 @@ def main() -> int:
     offline = simulate(Scenario()).states[-1]
     runs: dict[str, list[float]] = {"relay": [], "extras": [], "alone": [], "alone from state 0": [],
                                     "observed": []}
+    replays = {label: [] for label in REPLAY_KINDS} if args.replay else {}
     node_cpu: dict[str, list[tuple[float, float]]] = {}
     steal: dict[str, list[float]] = {"relay": [], "alone": []}
     with tempfile.TemporaryDirectory(prefix="bench_dds_") as log_dir:
@@ -489,8 +509,13 @@ def main() -> int:
         # and a ratio of two runs ~10 s apart with the extras run between them mostly measured
         # the drift (one invocation: 125.7 / 76.1 / 69.9 / 59.4 / 131.6 %).
         for repeat in range(args.repeats):
-            pair = ("relay", "alone") if repeat % 2 == 0 else ("alone", "relay")
+            pair = ("relay", "alone", *replays) if repeat % 2 == 0 else (*reversed(replays), "alone", "relay")
             for kind in pair:
+                if kind in replays:
+                    run_dir = str(Path(log_dir) / f"replay{repeat}{REPLAY_KINDS[kind]}")
+                    replays[kind].append(run_lockstep_alone(run_dir, args.domain_id + 1, offline,
+                                                            REPLAY_KINDS[kind])[0])
+                    continue
                 jiffies = cpu_jiffies()
                 if kind == "relay":
                     runs["relay"].append(run_relay(args.relay_steps, log_dir, args.domain_id))
@@ -522,6 +547,11 @@ def main() -> int:
     median_ratio = statistics.median(ratios) if ratios else 0.0
     print(f"  per-repeat ratio (alone / relay of the same repeat): {'/'.join(f'{x:.1f}' for x in ratios)} %; "
           f"median {median_ratio:.1f} % (issue 12 target: >= 90 %)")
+    for label, rates in replays.items():
+        replay_ratios = [100.0 * a / r for a, r in zip(rates, runs["relay"], strict=True) if r > 0.0]
+        print(f"  {label} (diagnostic): {_rates(rates)} steps/s; per-repeat ratio "
+              f"{'/'.join(f'{x:.1f}' for x in replay_ratios)} %, median "
+              f"{statistics.median(replay_ratios) if replay_ratios else 0.0:.1f} %")
     print("  the host's steal time during each run (relay/alone of the repeat): "
           + ", ".join(f"{r:.1f}/{a:.1f}" for r, a in zip(steal["relay"], steal["alone"], strict=True)) + " %")
     if node_cpu:
@@ -531,7 +561,7 @@ def main() -> int:
               + ", ".join(f"{name} {main:.0f} + {other:.0f} us" for name, (main, other) in medians.items()))
     print(f"  bound: {BOUND}")
     checks = {"every lockstep run complete and at the offline final state":
-              min(runs["alone"] + runs["observed"]) > 0.0,
+              min(runs["alone"] + runs["observed"] + [r for rates in replays.values() for r in rates]) > 0.0,
               "lockstep alone >= 70 % of the relay": alone >= 0.70 * relay,
               f"median per-repeat ratio >= 90 % ({len(ratios)} repeats, >= 5)":
                   median_ratio >= 90.0 and len(ratios) >= 5,
