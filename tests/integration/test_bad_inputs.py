@@ -207,7 +207,7 @@ def test_fuzzed_files_edt_launch_refuses_what_simulate_refuses_with_the_same_lin
     import os
     from unittest import mock
 
-    from edt_tether.tools import launcher
+    from edt_tether.tools import launch_cli
 
     path = tmp_path_factory.mktemp("fuzz") / "s.json"
     path.write_text(json.dumps(document), encoding="utf-8")
@@ -218,11 +218,11 @@ def test_fuzzed_files_edt_launch_refuses_what_simulate_refuses_with_the_same_lin
         except SystemExit as exit_:
             simulate_code = exit_.code
     started = False
-    with (mock.patch.object(launcher, "run_launch", side_effect=_WouldStart),
-          mock.patch.dict(os.environ, {launcher.DISCOVERY_PROFILE_VARIABLE: "unused.xml"}),
+    with (mock.patch.object(launch_cli, "run_launch", side_effect=_WouldStart),
+          mock.patch.dict(os.environ, {launch_cli.DISCOVERY_PROFILE_VARIABLE: "unused.xml"}),
           contextlib.redirect_stderr(launch_err), contextlib.redirect_stdout(io.StringIO())):
         try:
-            launch_code = launcher.main([str(path)])
+            launch_code = launch_cli.main([str(path)])
         except _WouldStart:
             started = True
         except SystemExit as exit_:

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import pytest
 from edt_tether.model.errors import ParameterError
 from edt_tether.scenario import Scenario, build
-from edt_tether.tools import launcher
+from edt_tether.tools import launch_cli, launcher
 from edt_tether.tools.faults import (
     InjectFault,
     KillFault,
@@ -111,7 +111,7 @@ def test_parse_kill() -> None:
 
 
 def test_edt_launch_refuses_a_bad_kill_with_exit_2(capsys) -> None:
-    assert launcher.main(["--kill", "controller_node@later"]) == launcher.EXIT_USAGE
+    assert launch_cli.main(["--kill", "controller_node@later"]) == launcher.EXIT_USAGE
     assert "--kill 'controller_node@later': sim time 'later' is not a number" in capsys.readouterr().err
 
 

@@ -7,7 +7,7 @@ import argparse
 import json
 from types import SimpleNamespace
 
-from edt_tether.tools.launcher import _write_outputs
+from edt_tether.tools.launch_cli import _write_outputs
 
 
 def test_a_summary_that_cannot_be_written_is_named_and_the_csv_is_still_written(tmp_path) -> None:

@@ -24,7 +24,7 @@ EXIT_USAGE = 2
 _TOOLS = {
     "campaign": ("edt_tether.campaign.command", "main",
                  "run a campaign SPEC (grid x Monte Carlo samples) on Dask distributed into Parquet"),
-    "launch": ("edt_tether.tools.launcher", "main",
+    "launch": ("edt_tether.tools.launch_cli", "main",
                "run a scenario on the three ROS 2 nodes as separate processes (lockstep or realtime)"),
     "record": ("edt_tether.tools.record", "main", "record topics to a rosbag2-compatible MCAP file"),
     "echo": ("edt_tether.tools.echo", "main", "print the messages of a topic, like ros2 topic echo"),
