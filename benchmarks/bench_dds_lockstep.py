@@ -97,9 +97,9 @@ Not done, with the measurement behind it:
 - numba for the plant's RK4 and the law (``batch.compiled_kernels``, the same source; the
   compiled ``rk4_advance`` gave the interpreted result bit for bit over Fig. 8's 6,000 periods,
   3.9 us a call through the dispatcher against 32 us interpreted): in the plant node (a
-  throwaway hook, 2026-12-20) the plant's CPU per step fell by ~40 us and the rate did not rise
-  (median 83.4 % of the relay against 85.7 % for the shipped nodes, six triples, one
-  invocation); numba's import (0.3-1.3 s) would also land in every node's start-up.
+  throwaway hook, 2026-12-20) the plant's CPU per step fell by ~50 us and no rate gain showed
+  (median 86.0 % of the relay against 93.1 % for the shipped nodes, faster in three pairs of
+  six, one invocation); numba's import (0.3-1.3 s) would also land in every node's start-up.
 
 Diagnostic ``--replay`` (docs/ros.md, "Where the rest of the gap is"): per repeat, the nodes
 alone twice more with the offline run's numerics replayed (``replay_hook/sitecustomize.py`` on
