@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 import signal
+import subprocess
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -172,3 +174,42 @@ def test_shipped_fault_scenarios_schedule_what_they_say() -> None:
     _, drop = launcher.load_launch_file(REPO / "launch_scripts" / "fig8_command_drop.yaml")
     assert drop.injections == (InjectFault("/edt/resistance_command", {"drop_fraction": 0.1, "seed": 7}),)
     assert drop.remaps("controller_node") == ["-r", "edt/resistance_command:=edt/resistance_command_raw"]
+
+
+def _watch(processes, newest_step: int) -> launcher._Supervision:
+    plan = LaunchPlan(on_node_exit="respawn", kills=(KillFault("controller_node", 500.0),))
+    said: list[str] = []
+    return launcher._Supervision(SimpleNamespace(newest_step=newest_step), processes, [], 10.0, plan, 5.0,
+                                 {}, Path("."), 0.0, said.append, [])
+
+
+def test_a_kill_due_for_a_node_that_exited_just_before_it_is_skipped_not_raised() -> None:
+    # a process that has exited and been reaped: its group is gone, killpg raises ProcessLookupError
+    popen = subprocess.Popen([sys.executable, "-c", "pass"], start_new_session=True)
+    popen.wait()
+    gone = SimpleNamespace(name="controller_node", returncode=None, popen=popen)  # not polled yet
+    watch = _watch([gone], newest_step=50)
+    watch.fire_due_kills()
+    assert watch.events == [] and watch.killed == {}
+    # and a kill is due once: the step at or after 500 s is 50
+    assert not watch.kills
+
+
+def test_a_due_kill_is_sent_to_the_nodes_group_and_named_in_the_events() -> None:
+    popen = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True)
+    try:
+        node = SimpleNamespace(name="controller_node", returncode=None, popen=popen)
+        watch = _watch([node], newest_step=49)
+        watch.fire_due_kills()
+        assert watch.events == [] and popen.poll() is None  # step 49 < 50: not due yet
+        watch.observer.newest_step = 50
+        watch.fire_due_kills()
+        assert popen.wait(timeout=10) == -signal.SIGKILL
+        assert watch.killed == {"controller_node": 500.0}
+        assert len(watch.events) == 1 and watch.events[0].startswith("t = 500 s (wall ")
+        assert (f"killed controller_node (pid {popen.pid}) with SIGKILL, as scheduled for t = 500 s"
+                in watch.events[0])
+    finally:
+        if popen.poll() is None:
+            popen.kill()
+            popen.wait()

@@ -62,10 +62,10 @@ import os
 import sys
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from edt_tether.contract import (
     EXIT_NODE_DIED,
@@ -131,6 +131,11 @@ from edt_tether.tools.processes import (  # noqa: F401
 )
 from edt_tether.tools.scenario_files import load_launch_file, load_scenario  # noqa: F401
 
+if TYPE_CHECKING:
+    from rclpy.executors import Executor
+
+    from edt_tether.tools.record import Recorder
+
 DEFAULT_TIMEOUT_S = 600.0
 #: Wall time between two redraws of the live status line (s).
 LIVE_STATUS_PERIOD_S = 0.5
@@ -180,6 +185,91 @@ class LaunchOutcome:
     @property
     def exit_code(self) -> int:
         return EXIT_OK if self.summary["ok"] else EXIT_RUN_FAILED
+
+
+class _Supervision:
+    """The running processes of one :func:`run_launch`, watched: scheduled kills, exits (respawn
+    or stop, :class:`~edt_tether.protocol.supervision.Supervisor`'s verdicts), a stalled loop;
+    ``events`` is what it did, in order."""
+
+    def __init__(self, observer: _Observer, processes: list[NodeProcess], injectors: list[NodeProcess],
+                 period_s: float, plan: LaunchPlan, stall_s: float, env: Mapping[str, str], log_dir: Path,
+                 started: float, say: Callable[[str], None], events: list[str]) -> None:
+        self.observer = observer
+        self.processes = processes  # respawns replace their entries in place
+        self.injectors = injectors
+        self.period_s = period_s
+        self.plan = plan
+        self.stall_s = stall_s
+        self.env = env
+        self.log_dir = log_dir
+        self.started = started
+        self.say = say
+        self.kills = KillSchedule(plan.kills, period_s)
+        self.supervisor = Supervisor(plan.on_node_exit, plan.max_respawns)
+        #: node name -> sim time of the kill it has been sent and whose exit is not reported yet
+        self.killed: dict[str, float] = {}
+        self.events = events
+
+    def sim_now_s(self) -> float:
+        return max(self.observer.newest_step, 0) * self.period_s
+
+    def event(self, text: str) -> None:
+        wall_s = time.monotonic() - self.started
+        self.events.append(f"t = {self.sim_now_s():g} s (wall {wall_s:.1f} s): {text}")
+        self.say(text)
+
+    def fire_due_kills(self) -> None:
+        """Kills whose sim time the newest state has reached (checked after every callback)."""
+        if not self.kills:
+            return
+        for fault in self.kills.due(self.observer.newest_step):
+            for process in self.processes:
+                if process.name == fault.node and process.returncode is None:
+                    try:
+                        os.killpg(process.popen.pid, fault.signum)
+                    except ProcessLookupError:  # it exited just now: supervise() reports that exit
+                        continue
+                    self.killed[fault.node] = fault.at_s
+                    self.event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
+                               f"as scheduled for t = {fault.at_s:g} s")
+
+    def supervise(self) -> None:
+        """Report exits; respawn or stop (``plan.on_node_exit``): LaunchError (exit 3)."""
+        for process in self.injectors:
+            if process.returncode is not None:
+                raise LaunchError(f"{process.name} exited early with {_status_text(process.returncode)}"
+                                  f"{_tail(process)}", EXIT_NODE_DIED)
+        for index, process in enumerate(self.processes):
+            code = process.returncode
+            if code is None:
+                continue
+            why = (f" (killed as scheduled for t = {self.killed.pop(process.name):g} s)"
+                   if process.name in self.killed else "")
+            text = f"{process.name} exited with {_status_text(code)}{why}"
+            verdict = self.supervisor.node_exited(process.name, process.respawns, time.monotonic())
+            if verdict.action is Action.RESPAWN:
+                self.processes[index] = respawn(process, self.env, self.log_dir)
+                self.event(f"{text}; respawned ({verdict.respawn_number} of {self.plan.max_respawns}, "
+                           f"pid {self.processes[index].popen.pid})")
+                continue
+            self.event(text)
+            raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
+                              f"[{verdict.policy}] at sim time t = {self.sim_now_s():g} s{_tail(process)}",
+                              EXIT_NODE_DIED)
+
+    def check_stall(self, now: float) -> None:
+        """No loop message for ``stall_s`` of wall time in a started run: LaunchError (exit 4)
+        naming a stopped node."""
+        observer = self.observer
+        if (not observer.states or time.perf_counter() - observer.last_receipt_wall < self.stall_s
+                or not self.supervisor.watching_stall(now)):
+            return
+        stopped = stopped_processes(self.processes + self.injectors)
+        who = (", ".join(f"{p.name} (pid {p.popen.pid}) is stopped" for p in stopped) if stopped
+               else "every process is running")
+        raise LaunchError(f"the loop stalled at sim time t = {self.sim_now_s():g} s: no loop message for "
+                          f"{self.stall_s:g} s of wall time; {who}", EXIT_TIMEOUT)
 
 
 def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lockstep",
@@ -286,9 +376,6 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
     processes: list[NodeProcess] = []
     injectors: list[NodeProcess] = []
     events: list[str] = []
-    kills = KillSchedule(plan.kills, scenario.control_period_s)
-    supervisor = Supervisor(plan.on_node_exit, plan.max_respawns)
-    killed: dict[str, float] = {}
     recorder = None
     observer = executor = None
     processes_started = time.monotonic()
@@ -312,68 +399,15 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
                            lambda: observer.diagnostics, expected_readers,
                            lambda: not observer.unmatched_topics(), lambda: observer.errors)
 
-        def event(text: str) -> None:
-            sim_s = max(observer.newest_step, 0) * scenario.control_period_s
-            events.append(f"t = {sim_s:g} s (wall {time.monotonic() - started:.1f} s): {text}")
-            say(text)
-
-        def fire_due_kills() -> None:
-            """Kills whose sim time the newest state has reached (checked after every callback)."""
-            for fault in kills.due(observer.newest_step):
-                for process in processes:
-                    if process.name == fault.node and process.returncode is None:
-                        os.killpg(process.popen.pid, fault.signum)
-                        killed[fault.node] = fault.at_s
-                        event(f"killed {fault.node} (pid {process.popen.pid}) with {fault.signal}, "
-                              f"as scheduled for t = {fault.at_s:g} s")
-
-        def sim_now_s() -> float:
-            return max(observer.newest_step, 0) * scenario.control_period_s
-
-        def supervise() -> None:
-            """Report exits; respawn or stop (``plan.on_node_exit``)."""
-            for process in injectors:
-                if process.returncode is not None:
-                    raise LaunchError(f"{process.name} exited early with {_status_text(process.returncode)}"
-                                      f"{_tail(process)}", EXIT_NODE_DIED)
-            for index, process in enumerate(processes):
-                code = process.returncode
-                if code is None:
-                    continue
-                why = (f" (killed as scheduled for t = {killed.pop(process.name):g} s)"
-                       if process.name in killed else "")
-                text = f"{process.name} exited with {_status_text(code)}{why}"
-                verdict = supervisor.node_exited(process.name, process.respawns, time.monotonic())
-                if verdict.action is Action.RESPAWN:
-                    processes[index] = respawn(process, env, log_dir)
-                    event(f"{text}; respawned ({verdict.respawn_number} of {plan.max_respawns}, "
-                          f"pid {processes[index].popen.pid})")
-                    continue
-                event(text)
-                raise LaunchError(f"{process.name} exited early with {_status_text(code)}{why} "
-                                  f"[{verdict.policy}] at sim time t = {sim_now_s():g} s{_tail(process)}",
-                                  EXIT_NODE_DIED)
-
-        stall_s = stall_timeout_s(mode, scenario.control_period_s, real_time_factor)
-
-        def check_stall(now: float) -> None:
-            """No loop message for stall_s of wall time in a started run: name a stopped node."""
-            if (not observer.states or time.perf_counter() - observer.last_receipt_wall < stall_s
-                    or not supervisor.watching_stall(now)):
-                return
-            stopped = stopped_processes(processes + injectors)
-            who = (", ".join(f"{p.name} (pid {p.popen.pid}) is stopped" for p in stopped) if stopped
-                   else "every process is running")
-            raise LaunchError(f"the loop stalled at sim time t = {sim_now_s():g} s: no loop message for "
-                              f"{stall_s:g} s of wall time; {who}", EXIT_TIMEOUT)
-
+        watch = _Supervision(observer, processes, injectors, scenario.control_period_s, plan,
+                             stall_timeout_s(mode, scenario.control_period_s, real_time_factor),
+                             env, log_dir, started, say, events)
         matched = False
         failure_wall = 0.0
         last_poll = last_status = 0.0
         while True:
             executor.spin_once(timeout_sec=0.05)
-            if kills:
-                fire_due_kills()
+            watch.fire_due_kills()
             if not matched:
                 try:
                     matched = bring_up.poll()
@@ -385,9 +419,9 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             now = time.monotonic()
             if now - last_poll >= 0.1:
                 last_poll = now
-                supervise()
+                watch.supervise()
                 if matched and failure is None:
-                    check_stall(now)
+                    watch.check_stall(now)
                 if not matched and now - started > startup_timeout_s:
                     raise LaunchError(f"nodes not active after {startup_timeout_s:g} s: waiting for "
                                       f"{bring_up.waiting_for()}", EXIT_TIMEOUT)
@@ -410,28 +444,8 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             print(file=sys.stderr)
         say("run complete; draining the last messages and the final diagnostics")
         last_step = final_step if failure is None else max(observer.applied, default=-1)
-        deadline = time.monotonic() + DRAIN_TIMEOUT_S
-        # Every sample each writer reported writing (observer.py: samples can arrive seconds
-        # late, held behind a resent one); silence counts only on a topic read from an injector.
-        counted = counted_topics(plan)
-        while True:
-            # the nodes' /diagnostics can be held back as the samples are: the final ones first
-            final_reports = all(observer.reported_step(node, key) >= last_step
-                                for node, key in WRITER_REPORTS.values())
-            waiting = observer.unreceived(counted, recorder)
-            quiet = (len(counted) == len(WRITER_REPORTS)
-                     or time.perf_counter() - observer.last_receipt_wall >= QUIET_S)
-            if final_reports and not waiting and quiet:
-                break
-            if time.monotonic() > deadline:
-                if not final_reports:
-                    notes.append("final /diagnostics of the nodes not received: "
-                                 "infeasible_command_count may be low, steps may be missing")
-                if waiting:
-                    notes.append(f"after {DRAIN_TIMEOUT_S:g} s still not received: {'; '.join(waiting)}")
-                break
-            executor.spin_once(timeout_sec=0.01)
-        supervise()
+        notes.extend(_drain(observer, executor, recorder, plan, last_step))
+        watch.supervise()
     except LaunchError as error:
         launch_error = error
     finally:
@@ -447,6 +461,36 @@ def run_launch(scenario: Scenario | ScenarioSetup | None = None, mode: str = "lo
             launch_error.outcome.summary.update(partial=True, partial_reason=str(launch_error))
         raise launch_error
     return _outcome(observer, setup, mode, plan, failure, codes, log_dir, notes, events, processes_started)
+
+
+def _drain(observer: _Observer, executor: Executor, recorder: Recorder | None, plan: LaunchPlan,
+           last_step: int) -> list[str]:
+    """Spin until every sample each writer reported writing up to ``last_step`` (and the nodes'
+    final /diagnostics) is in, at most DRAIN_TIMEOUT_S; returns the notes of what never came.
+
+    Samples can arrive seconds late, held behind a resent one (observer.py); silence counts
+    only on a topic read from an injector (QUIET_S).
+    """
+    notes: list[str] = []
+    deadline = time.monotonic() + DRAIN_TIMEOUT_S
+    counted = counted_topics(plan)
+    while True:
+        # the nodes' /diagnostics can be held back as the samples are: the final ones first
+        final_reports = all(observer.reported_step(node, key) >= last_step
+                            for node, key in WRITER_REPORTS.values())
+        waiting = observer.unreceived(counted, recorder)
+        quiet = (len(counted) == len(WRITER_REPORTS)
+                 or time.perf_counter() - observer.last_receipt_wall >= QUIET_S)
+        if final_reports and not waiting and quiet:
+            return notes
+        if time.monotonic() > deadline:
+            if not final_reports:
+                notes.append("final /diagnostics of the nodes not received: "
+                             "infeasible_command_count may be low, steps may be missing")
+            if waiting:
+                notes.append(f"after {DRAIN_TIMEOUT_S:g} s still not received: {'; '.join(waiting)}")
+            return notes
+        executor.spin_once(timeout_sec=0.01)
 
 
 def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchPlan, failure: str | None,
