@@ -34,7 +34,7 @@ def test_a_launcher_stopped_while_the_loop_runs_still_gets_every_step(ros) -> No
     summary_path = ros.tmp_path / "summary.json"
     diagnostics = ros.probe().watch_diagnostics()  # /diagnostics only: no loop reader
     launch = ros.processes.start("edt_launch", [
-        sys.executable, "-m", "edt_tether.tools.launcher", str(scenario_path), "--summary", str(summary_path),
+        sys.executable, "-m", "edt_tether.cli", "launch", str(scenario_path), "--summary", str(summary_path),
         "--timeout", "180", "--log-dir", str(ros.tmp_path / "launch")])
     wait_until(lambda: "activated" in launch.stderr(), 3 * START_TIMEOUT_S, "the launcher's activation",
                ros.processes)

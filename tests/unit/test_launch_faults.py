@@ -117,6 +117,15 @@ def test_edt_launch_refuses_a_bad_kill_with_exit_2(capsys) -> None:
     assert "--kill 'controller_node@later': sim time 'later' is not a number" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("module", ["edt_tether.tools.launcher", "edt_tether.tools.launch_cli"])
+def test_python_m_of_the_launcher_modules_is_edt_launch(module: str) -> None:
+    done = subprocess.run([sys.executable, "-m", module, "--kill", "controller_node@later"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == launcher.EXIT_USAGE
+    assert ("edt launch: error: --kill 'controller_node@later': sim time 'later' is not a number"
+            in done.stderr)
+
+
 def test_inject_fault_checks_its_parameters_type() -> None:
     with pytest.raises(ParameterError, match="parameters must be a mapping"):
         InjectFault("/edt/actuator_state", [1, 2])  # type: ignore[arg-type]

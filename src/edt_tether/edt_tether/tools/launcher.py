@@ -522,3 +522,9 @@ def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchP
     summary.update(mode=mode, steps_per_s=steps_per_s, missing_steps=missing, events=events,
                    startup_s=startup_s, partial=False)
     return LaunchOutcome(summary, result, mode, steps_per_s, codes, log_dir, notes, events)
+
+
+if __name__ == "__main__":  # ``python -m edt_tether.tools.launcher`` is ``edt launch``
+    from edt_tether.tools.launch_cli import main
+
+    sys.exit(main())
