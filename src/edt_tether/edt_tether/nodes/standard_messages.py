@@ -12,10 +12,17 @@ topic (relative)                 type                                content
 Both in the frame ``orbital`` (B at the origin, x along e_r, y along e_theta, metres), stamped
 with the state's (sim-time) stamp; the arc's points come from :func:`edt_tether.viz.arc_points`.
 
-QoS (:data:`VIEWER_QOS`): reliable, volatile, keep-last 10. Reliable so that every subscriber's
-default (RViz's displays, ``ros2 topic echo``, foxglove_bridge) matches; volatile because a
-viewer wants the newest state, not a replay; keep-last, so a slow viewer never holds back the
-writer. The plant publishes them as its own thread of output; they never feed the loop.
+QoS (:data:`VIEWER_QOS`): reliable, volatile, keep-last :data:`~edt_tether.contract.LOOP_WRITER_DEPTH`
+(1000). Reliable so that every subscriber's default (RViz's displays, ``ros2 topic echo``,
+foxglove_bridge) matches; volatile because a viewer wants the newest state, not a replay;
+keep-last, so a slow viewer never holds back the writer. The depth is the loop writers': a reader
+that stalls for fewer than 1000 states (a recorder's fsync on a loaded disk, a process short of
+CPU) gets the missed states resent from the writer's history, as on the loop topics, so an
+``edt launch --record`` recording holds the view of every lockstep state. With keep-last 10 a
+stall longer than Fast DDS's shared-memory port queue lost them: CI lost 7 of 201 PointStamped
+and 8 Markers, and a viewer frozen (SIGSTOP) for 2 s received 236 of 2001 Markers. The cost is
+the writer's history: at most 1000 Markers of ~2 kB, only while a reader lags. The plant
+publishes them as its own thread of output; they never feed the loop.
 
 How the plant uses this module (``nodes/plant_node.py``): once per published
 TetherState ``msg``, ``if throttle.due(time.monotonic(), force=first_or_last_step):
@@ -37,10 +44,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
-from edt_tether.contract import SUBSATELLITE_POSITION_TOPIC, TETHER_MARKER_TOPIC  # noqa: F401 - re-exported
+from edt_tether.contract import (  # noqa: F401 - the topic names are re-exported
+    LOOP_WRITER_DEPTH,
+    SUBSATELLITE_POSITION_TOPIC,
+    TETHER_MARKER_TOPIC,
+)
 from edt_tether.viz import ARC_SEGMENTS, ORBITAL_FRAME, arc_points, curvature_sign
 
-VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LOOP_WRITER_DEPTH,
+                        reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 #: Marker namespace and id: one marker, replaced by every new state.
 MARKER_NAMESPACE = "edt_tether"
