@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -100,6 +100,9 @@ class DomainLease:
     each other's nodes ("plant_node refused to configure") and read each other's samples.
     """
 
+    #: The domains this process holds now: a :class:`RosTestBed` runs only in one of them.
+    held: ClassVar[set[int]] = set()
+
     def __init__(self, timeout_s: float = 600.0) -> None:
         DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
         with open(DOMAIN_LOCK_DIR / "counter", "a+", encoding="ascii") as handle:
@@ -121,6 +124,7 @@ class DomainLease:
                     handle.close()
                     continue
                 self.domain_id, self._handle = domain_id, handle
+                DomainLease.held.add(domain_id)
                 return
             if time.monotonic() > deadline:
                 raise RuntimeError(f"no free ROS domain in [{DOMAIN_BASE}, {DOMAIN_BASE + DOMAIN_COUNT}) "
@@ -128,6 +132,7 @@ class DomainLease:
             time.sleep(0.1)
 
     def release(self) -> None:
+        DomainLease.held.discard(self.domain_id)
         self._handle.close()
 
 
@@ -382,6 +387,11 @@ class RosTestBed:
     """
 
     def __init__(self, domain_id: int, tmp_path: Path, tag: str) -> None:
+        if domain_id not in DomainLease.held:
+            # test_recording.py once ran in fixed domains 71-74, inside the leased range: a
+            # leased test given one of them read the recorder test's samples and it read theirs
+            raise ValueError(f"domain {domain_id} is not leased by this process: take a DomainLease "
+                             f"(the ros fixture does), held now: {sorted(DomainLease.held)}")
         log_dir = tmp_path / "ros_log"
         log_dir.mkdir(exist_ok=True)
         env = dict(os.environ)

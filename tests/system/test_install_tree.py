@@ -45,7 +45,6 @@ VENV = Path(sys.prefix)
 PYTHON_DIR = f"python{sys.version_info.major}.{sys.version_info.minor}"
 NODES = ("plant_node", "controller_node", "actuator_node")
 BUILD_TIMEOUT_S = 600.0
-DOMAIN_ID = 70
 #: Variables of the test process that must not leak into a freshly sourced workspace shell.
 _NOT_INHERITED = ("_ROS_WHEELS_BOOTSTRAP_COMPLETE", "LD_LIBRARY_PATH", "PYTHONPATH", "COLCON_PREFIX_PATH",
                   "CMAKE_PREFIX_PATH", "AMENT_PREFIX_PATH")
@@ -178,11 +177,12 @@ def test_install_tree_layout(workspace: Path) -> None:
 
 
 @pytest.fixture()
-def node_bed(tmp_path: Path, _session_tag: str) -> Iterator[tuple[RosTestBed, list[Processes]]]:
-    bed = RosTestBed(DOMAIN_ID, tmp_path, f"{_session_tag}install{DOMAIN_ID}")
+def node_bed(ros: RosTestBed) -> Iterator[tuple[RosTestBed, list[Processes]]]:
+    """The test's leased domain (``ros``) and the process groups it starts in the sourced
+    workspace's environment (ended here, before ``ros`` ends its own)."""
     extra: list[Processes] = []
-    yield bed, extra
-    left = [pid for processes in extra for pid in processes.stop_all()] + bed.close()
+    yield ros, extra
+    left = [pid for processes in extra for pid in processes.stop_all()]
     assert not left, f"processes still alive after SIGKILL: {left}"
 
 

@@ -1,7 +1,7 @@
 """`edt record`: MCAP files read back by independent readers (rosbags, mcap), also after a kill.
 
 The test process publishes known messages (a probe node); ``edt record`` runs as a child process
-in the test's own domain (70-79 are this file's and test_install_tree.py's) and is stopped with
+in the test's own leased domain (the ``ros`` fixture) and is stopped with
 SIGINT or SIGKILL. Every message is then decoded by ``rosbags`` with the types registered from
 the schema text stored in the file, never with this project's message classes.
 """
@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -101,28 +100,14 @@ def assert_state(decoded: object, step: int) -> None:
     assert decoded.header.frame_id == "orbital"
 
 
-@pytest.fixture()
-def bed_factory(tmp_path: Path, _session_tag: str) -> Iterator:
-    beds: list[RosTestBed] = []
-
-    def make(domain_id: int) -> RosTestBed:
-        bed = RosTestBed(domain_id, tmp_path, f"{_session_tag}record{domain_id}")
-        beds.append(bed)
-        return bed
-
-    yield make
-    left = [pid for bed in beds for pid in bed.close()]
-    assert not left, f"processes still alive after SIGKILL: {left}"
-
-
 def start_recorder(bed: RosTestBed, path: Path, *args: str) -> subprocess.Popen:
     process = bed.processes.start("recorder", [sys.executable, "-m", "edt_tether.cli", "record", "-o",
                                                str(path), *args])
     return process.popen
 
 
-def test_round_trip_through_rosbags(bed_factory, tmp_path: Path) -> None:
-    bed = bed_factory(71)
+def test_round_trip_through_rosbags(ros, tmp_path: Path) -> None:
+    bed = ros
     probe = bed.probe("recording_test_publisher")
     states = probe.publisher(TETHER_STATE_TOPIC, TetherState, LOOP_PUB_QOS)
     arrays = probe.publisher(ARRAY_TOPIC, Float64MultiArray, ARRAY_QOS)
@@ -206,14 +191,14 @@ def test_round_trip_through_rosbags(bed_factory, tmp_path: Path) -> None:
     assert info["starting_time"]["nanoseconds_since_epoch"] + info["duration"]["nanoseconds"] >= max(logs)
 
 
-def test_killed_recorder_loses_at_most_the_open_chunk(bed_factory, tmp_path: Path) -> None:
+def test_killed_recorder_loses_at_most_the_open_chunk(ros, tmp_path: Path) -> None:
     count = 400
     chunk_bytes = 4096
     # A chunk closes once its messages exceed chunk_bytes (CDR + 31 bytes of record fields each),
     # so no chunk holds more than per_chunk messages.
     record_bytes = len(serialize_message(make_state(0))) + 31  # the smallest: most per chunk
     per_chunk = chunk_bytes // record_bytes + 1
-    bed = bed_factory(72)
+    bed = ros
     probe = bed.probe("recording_kill_publisher")
     states = probe.publisher(TETHER_STATE_TOPIC, TetherState, LOOP_PUB_QOS)
     path = tmp_path / "killed.mcap"
@@ -312,9 +297,9 @@ def test_topic_selection_is_ros2_bag_records() -> None:
     }
 
 
-def test_bag_directory_with_regex_selection_opens_with_rosbag2_metadata(bed_factory, tmp_path: Path) -> None:
+def test_bag_directory_with_regex_selection_opens_with_rosbag2_metadata(ros, tmp_path: Path) -> None:
     """-o DIR -e REGEX -x REGEX: DIR/DIR_0.mcap and DIR/metadata.yaml, which rosbags' rosbag2 reader needs."""
-    bed = bed_factory(73)
+    bed = ros
     probe = bed.probe("recording_selection_publisher")
     wanted = probe.publisher(ARRAY_TOPIC, Float64MultiArray, ARRAY_QOS)
     excluded = probe.publisher("/edt_test/array_skipped", Float64MultiArray, ARRAY_QOS)
@@ -342,7 +327,7 @@ def test_bag_directory_with_regex_selection_opens_with_rosbag2_metadata(bed_fact
         assert reader.connections[0].digest.startswith("RIHS01_")
 
 
-def test_message_info_is_taken_only_where_the_executor_passes_it(bed_factory) -> None:
+def test_message_info_is_taken_only_where_the_executor_passes_it(ros) -> None:
     """rclpy 7.1.6's EventsExecutor fails on a callback that takes the message info: the recorder
     then takes the message alone. This test fails once rclpy fixes that (then drop the fallback)."""
     import rclpy
@@ -352,7 +337,7 @@ def test_message_info_is_taken_only_where_the_executor_passes_it(bed_factory) ->
     from std_msgs.msg import String
 
     assert record.takes_message_info(None) is False
-    bed = bed_factory(74)
+    bed = ros
     context = Context()
     rclpy.init(context=context, domain_id=bed.domain_id)
     try:
