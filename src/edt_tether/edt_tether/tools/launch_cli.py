@@ -200,8 +200,9 @@ def _main(argv: list[str] | None) -> int:
         print(f"{summary['controller']} ({outcome.mode}): {verdict}"
               + (f"; failure: {summary['failure']}" if summary["failure"] else ""))
         if summary["steps"]:
+            rate = "" if outcome.steps_per_s is None else f" ({outcome.steps_per_s:.0f} steps/s)"
             print(f"  final error {summary['final_error_m']:.3f} m; {summary['steps']} steps in "
-                  f"{summary['wall_time_s']:.2f} s wall ({outcome.steps_per_s:.0f} steps/s)")
+                  f"{summary['wall_time_s']:.2f} s wall{rate}")
     if errors and outcome.exit_code == EXIT_OK:
         return EXIT_RUN_FAILED
     return outcome.exit_code

@@ -57,7 +57,6 @@ unwritable ``--record`` file), 3 a node exited early (the message names it and i
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import tempfile
@@ -109,6 +108,7 @@ from edt_tether.tools.observer import (  # noqa: F401
     _status_line,
     counted_topics,
     recorded_topics,
+    steps_per_wall_s,
 )
 from edt_tether.tools.processes import (  # noqa: F401
     AUTOSTART_ARG,
@@ -175,7 +175,8 @@ class LaunchOutcome:
     summary: dict[str, Any]
     result: SimulationResult
     mode: str
-    steps_per_s: float
+    #: None when the run has no wall interval (:func:`~edt_tether.tools.observer.steps_per_wall_s`).
+    steps_per_s: float | None
     node_exit_codes: dict[str, int | None]
     log_dir: Path
     notes: list[str] = field(default_factory=list)
@@ -515,7 +516,7 @@ def _outcome(observer: _Observer, setup: ScenarioSetup, mode: str, plan: LaunchP
     law_min_ohm = observer.value("controller_node", "res_u_law_min_ohm")
     if result.time_s and law_min_ohm is not None and law_min_ohm < summary["res_u_commanded_min_ohm"]:
         summary["res_u_commanded_min_ohm"] = law_min_ohm
-    steps_per_s = len(result.time_s) / result.wall_time_s if result.wall_time_s > 0.0 else math.inf
+    steps_per_s = steps_per_wall_s(len(result.time_s), result.wall_time_s)
     # process start to the first control step (the first command the observer received)
     startup_s = (None if observer.first_command_wall is None
                  else observer.first_command_wall - processes_started)

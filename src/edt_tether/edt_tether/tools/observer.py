@@ -275,6 +275,14 @@ def _fill_result(observer: _Observer, setup: ScenarioSetup, failure: str | None,
     return result, max(0, missing), first_missing
 
 
+def steps_per_wall_s(steps: int, wall_time_s: float) -> float | None:
+    """The summary's ``steps_per_s``: ``steps`` per wall second of the observed run, or None
+    (JSON null, as the summary's other undefined values) when it has no wall interval: no
+    ActuatorState was received. It was ``math.inf`` once, and ``--summary`` wrote
+    ``Infinity``, which is not JSON (RFC 8259) and which ``jq`` refuses."""
+    return steps / wall_time_s if wall_time_s > 0.0 else None
+
+
 def _empty_summary(result: SimulationResult) -> dict[str, Any]:
     """The summary of a run that failed before its first complete step (summary() needs one)."""
     return {"ok": False, "converged": False, "failure": result.failure, "final_error_m": None,
