@@ -18,10 +18,8 @@ foxglove_bridge) matches; volatile because a viewer wants the newest state, not 
 keep-last, so a slow viewer never holds back the writer. The depth is the loop writers': a reader
 that stalls for fewer than 1000 states (a recorder's fsync on a loaded disk, a process short of
 CPU) gets the missed states resent from the writer's history, as on the loop topics, so an
-``edt launch --record`` recording holds the view of every lockstep state. With keep-last 10 a
-stall longer than Fast DDS's shared-memory port queue lost them: CI lost 7 of 201 PointStamped
-and 8 Markers, and a viewer frozen (SIGSTOP) for 2 s received 236 of 2001 Markers. The cost is
-the writer's history: at most 1000 Markers of ~2 kB, only while a reader lags. The plant
+``edt launch --record`` recording holds the view of every lockstep state (keep-last 10 lost
+them; the measurements are in docs/ros.md, "QoS, per topic, with the reason"). The plant
 publishes them as its own thread of output; they never feed the loop.
 
 How the plant uses this module (``nodes/plant_node.py``): once per published
